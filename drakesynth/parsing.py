@@ -1,0 +1,52 @@
+"""Finding drakesynth's models the Drake way: ``package://drakesynth/<file>`` URLs.
+
+The SDF files live in the repository's ``sdf/`` folder, which is installed as the
+``drakesynth.models`` package.  :func:`ConfigureParser` registers that folder's
+``package.xml`` with a Parser's PackageMap, so the same URL works from a source tree,
+an editable install and a regular ``pip install .``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from pydrake.multibody.parsing import Parser
+
+PACKAGE_NAME = "drakesynth"
+
+
+def models_dir() -> Path:
+    """The folder holding ``package.xml`` and the SDF files."""
+    here = Path(__file__).resolve().parent
+    for candidate in (here / "models", here.parent / "sdf"):
+        if (candidate / "package.xml").is_file():
+            return candidate
+    raise FileNotFoundError(
+        "drakesynth's models folder (with package.xml) was not found next to the package "
+        f"({here / 'models'}) nor in the source tree ({here.parent / 'sdf'}); "
+        "reinstall drakesynth with `pip install .`"
+    )
+
+
+def ConfigureParser(parser: Parser) -> Parser:
+    """Adds the ``drakesynth`` package to ``parser``'s PackageMap (idempotent)."""
+    package_map = parser.package_map()
+    if not package_map.Contains(PACKAGE_NAME):
+        package_map.AddPackageXml(str(models_dir() / "package.xml"))
+    return parser
+
+
+def model_url(filename: str) -> str:
+    """The ``package://`` URL of one of drakesynth's model files."""
+    return f"package://{PACKAGE_NAME}/{filename}"
+
+
+def resolve_model(filename: str) -> Path:
+    """The file system path of a model file, or a clear error if it is missing."""
+    path = models_dir() / filename
+    if not path.is_file():
+        available = sorted(p.name for p in models_dir().glob("*.sdf"))
+        raise FileNotFoundError(
+            f"model file {filename!r} is not in drakesynth's models folder; available: {available}"
+        )
+    return path

@@ -1,0 +1,196 @@
+"""The human (and optionally the platform) in a MultibodyPlant, with named index helpers."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    MultibodyPlant,
+    MultibodyPlantConfig,
+)
+from pydrake.multibody.tree import ModelInstanceIndex
+from pydrake.systems.framework import DiagramBuilder
+
+from drakesynth.parsing import ConfigureParser, model_url
+
+HUMAN_URL = model_url("human.sdf")
+PLATFORM_URL = model_url("platform.sdf")
+
+#: The 13 hinges in element order (element k's joint connects body k to its parent).
+HINGES = (
+    "talocalcaneal",
+    "talonavicular",
+    "tarsometatarsal",
+    "metatarsophalangeal",
+    "ankle",
+    "knee",
+    "hip",
+    "lumbar",
+    "thoracic",
+    "neck",
+    "shoulder",
+    "elbow",
+    "wrist",
+)
+ARCH_JOINTS = HINGES[:4]
+MUSCLE_JOINTS = HINGES[4:]
+#: The 14 bodies in element order.
+BODIES = (
+    "calcaneus",
+    "talus",
+    "midfoot",
+    "metatarsus",
+    "toes",
+    "shank",
+    "thigh",
+    "pelvis",
+    "abdomen",
+    "thorax",
+    "head",
+    "upper_arm",
+    "forearm",
+    "hand",
+)
+CONTACT_POINTS = ("heel", "metatarsal_medial", "metatarsal_lateral", "toe")
+
+#: Upright, arms hanging: every hinge at zero.
+REFERENCE_POSTURE = {name: 0.0 for name in HINGES}
+#: A tight tuck (signs as in the model: every hinge turns about -y, so ankle + = plantarflexion,
+#: knee + = flexion, hip + = extension, trunk and neck + = extension, shoulder + = flexion,
+#: elbow + = flexion): thighs on the chest, heels near the buttocks, hands on the shins.
+TUCK_POSTURE = {
+    **REFERENCE_POSTURE,
+    "ankle": 0.5,
+    "knee": 2.3,
+    "hip": -2.3,
+    "lumbar": -0.25,
+    "thoracic": -0.25,
+    "neck": -0.2,
+    "shoulder": 0.75,
+    "elbow": 0.5,
+}
+
+
+@dataclass
+class HumanSetup:
+    """A finalized plant holding the human (and the platform when asked for)."""
+
+    builder: DiagramBuilder
+    plant: MultibodyPlant
+    scene_graph: object
+    human: ModelInstanceIndex
+    platform: ModelInstanceIndex | None
+
+
+def add_human(plant: MultibodyPlant, url: str = HUMAN_URL, file_name=None) -> ModelInstanceIndex:
+    """Parses the 14-element model (by URL, or from ``file_name``) into ``plant``."""
+    parser = ConfigureParser(Parser(plant))
+    source = url if file_name is None else str(file_name)
+    if file_name is not None and not Path(file_name).is_file():
+        raise FileNotFoundError(
+            f"model file {source} does not exist; write one with `drakesynth-model --out FILE`"
+        )
+    try:
+        if file_name is not None:
+            instances = parser.AddModels(file_name=str(file_name))
+        else:
+            instances = parser.AddModels(url=url)
+    except RuntimeError as err:
+        raise ValueError(f"malformed model file {source}: {err}") from err
+    if len(instances) != 1 or not plant.HasJointNamed("base", instances[0]):
+        raise ValueError(f"model file {source} is not a drakesynth human (no planar 'base' joint)")
+    return instances[0]
+
+
+def add_platform(plant: MultibodyPlant) -> ModelInstanceIndex:
+    """Parses the compliant platform (top surface at z = 0) into ``plant``."""
+    (instance,) = ConfigureParser(Parser(plant)).AddModels(url=PLATFORM_URL)
+    return instance
+
+
+def make_plant(
+    time_step: float = 0.0,
+    platform: bool = True,
+    builder: DiagramBuilder | None = None,
+    discrete_contact_approximation: str = "lagged",
+    stiction_tolerance: float = 1e-3,
+    file_name=None,
+) -> HumanSetup:
+    """Builder, plant (finalized) and scene graph with the human and optionally the platform.
+
+    ``time_step = 0`` gives the continuous plant (faithful to the DAE); a positive step a discrete
+    plant whose contact forces reach the force systems one step late (see the README).
+    """
+    if not np.isfinite(time_step) or time_step < 0:
+        raise ValueError(f"time_step must be >= 0 (0 = continuous), got {time_step}")
+    builder = builder or DiagramBuilder()
+    config = MultibodyPlantConfig(
+        time_step=time_step,
+        contact_model="hydroelastic_with_fallback",
+        discrete_contact_approximation=discrete_contact_approximation if time_step else "",
+        stiction_tolerance=stiction_tolerance,
+    )
+    plant, scene_graph = AddMultibodyPlant(config, builder)
+    human = add_human(plant, file_name=file_name)
+    platform_instance = add_platform(plant) if platform else None
+    plant.Finalize()
+    return HumanSetup(builder, plant, scene_graph, human, platform_instance)
+
+
+def _joint(plant, name, instance=None):
+    args = (name,) if instance is None else (name, instance)
+    if not plant.HasJointNamed(*args):
+        raise ValueError(f"unknown joint {name!r}; the model's joints are {('base',) + HINGES}")
+    return plant.GetJointByName(*args)
+
+
+def hinge_velocity_indices(plant, instance, names=HINGES) -> np.ndarray:
+    """Velocity indices of the named hinges (default all 13, element order)."""
+    return np.array([_joint(plant, n, instance).velocity_start() for n in names], dtype=int)
+
+
+def hinge_position_indices(plant, instance, names=HINGES) -> np.ndarray:
+    """Position indices of the named hinges (default all 13, element order)."""
+    return np.array([_joint(plant, n, instance).position_start() for n in names], dtype=int)
+
+
+def base_velocity_indices(plant, instance) -> np.ndarray:
+    """Velocity indices of the planar base (x, z, theta)."""
+    start = _joint(plant, "base", instance).velocity_start()
+    return np.arange(start, start + 3)
+
+
+def set_posture(plant, context, angles: dict, base=(0.0, 0.0, 0.0), instance=None) -> None:
+    """Sets hinge angles (unnamed hinges keep their value) and the base (x, z, theta)."""
+    for name, angle in angles.items():
+        if not np.isfinite(angle):
+            raise ValueError(f"angle of joint {name!r} is not finite: {angle}")
+        _joint(plant, name, instance).set_angle(context, float(angle))
+    base_joint = _joint(plant, "base", instance)
+    base_joint.set_translation(context, np.asarray(base[:2], dtype=float))
+    base_joint.set_rotation(context, float(base[2]))
+
+
+def contact_frames(plant, instance=None) -> dict:
+    """The frames at the bottoms of the four foot contact spheres (reference posture)."""
+    return {
+        name: plant.GetFrameByName(*((f"contact_{name}",) + ((instance,) if instance else ())))
+        for name in CONTACT_POINTS
+    }
+
+
+def contact_point_positions(plant, context, instance=None) -> dict:
+    """World positions p_WC of the four foot contact points [m]."""
+    return {
+        name: frame.CalcPoseInWorld(context).translation()
+        for name, frame in contact_frames(plant, instance).items()
+    }
+
+
+def lowest_contact_height(plant, context, instance=None) -> float:
+    """Lowest world z of the four foot contact points [m]."""
+    return min(p[2] for p in contact_point_positions(plant, context, instance).values())
