@@ -1,0 +1,530 @@
+"""Programs of time: the typical relationships and force laws of METHOD.md section 3 (eqs. 11-12).
+
+A *program* is any callable ``program(t) -> (x, xdot, xddot)`` (three floats) that also offers
+``evaluate(ts) -> (x, xd, xdd)`` on an array of times.  Everything here follows that protocol:
+:class:`QuarticSpan` (eq. 11), :class:`SpanChain` (C2 chains of spans), :class:`SplineProgram`
+(cubic spline through samples), :class:`FunctionProgram` / :class:`TupleProgram` /
+:class:`ConstantProgram` (user functions), :class:`VectorProgram` (stacks scalar programs) and
+:class:`ReactionLaw` (eq. 12).  :func:`as_program` turns numbers and callables into programs.
+Least-squares fitting of these laws lives in :mod:`drakesynth.fitting`.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+# Quartic basis on xi in [0, 1], one row per parameter (x0, x_tau, tau*xd0, tau*xd_tau, tau^2*xdd0),
+# columns = coefficients of xi^0 .. xi^4.  Derivation in quartic_basis().
+_BASIS = np.array(
+    [
+        [1.0, 0.0, 0.0, -4.0, 3.0],
+        [0.0, 0.0, 0.0, 4.0, -3.0],
+        [0.0, 1.0, 0.0, -3.0, 2.0],
+        [0.0, 0.0, 0.0, -1.0, 1.0],
+        [0.0, 0.0, 0.5, -1.0, 0.5],
+    ]
+)
+
+
+def _finite(name: str, value) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite (no NaN/inf), got {value!r}")
+    return arr
+
+
+def _times(ts) -> np.ndarray:
+    return _finite("ts (the evaluation times)", ts)
+
+
+def _time(t) -> float:
+    t = float(t)
+    if not math.isfinite(t):
+        raise ValueError(f"program time t must be finite, got {t}")
+    return t
+
+
+def quartic_basis(xi, derivative: int = 0) -> np.ndarray:
+    """The five eq. (11) basis functions (or their ``derivative``-th xi-derivative) at ``xi``.
+
+    Returns shape ``(5,) + shape(xi)``, rows in the order (x0, x_tau, tau*xd0, tau*xd_tau,
+    tau^2*xdd0), so x(xi) = sum_i p_i N_i(xi) meets x(0)=x0, x(1)=x_tau, x'(0)=tau*xd0,
+    x'(1)=tau*xd_tau, x''(0)=tau^2*xdd0 (' = d/dxi).
+
+    Derivation: write x = x0 + c xi + e/2 xi^2 + k3 xi^3 + k4 xi^4 (c = tau*xd0, e = tau^2*xdd0),
+    which meets the three conditions at 0.  x(1) = x_tau and x'(1) = d give k3 + k4 = r and
+    3 k3 + 4 k4 = s with r = x_tau - x0 - c - e/2, s = d - c - e, so k4 = s - 3r, k3 = 4r - s.
+    Collecting terms: N_x0 = 1 - 4xi^3 + 3xi^4, N_xtau = 4xi^3 - 3xi^4, N_xd0 = xi - 3xi^3 + 2xi^4,
+    N_xdtau = xi^4 - xi^3 = -xi^3 (1 - xi), N_xdd0 = xi^2 (1 - xi)^2 / 2.  (The printed eq. 11 has
+    wrong x0/x_tau terms and the wrong sign on the xd_tau term; only its xdd0 term is right.)
+    """
+    if derivative not in (0, 1, 2, 3, 4):
+        raise ValueError(f"quartic_basis: derivative must be 0..4, got {derivative!r}")
+    coef = np.polynomial.polynomial.polyder(_BASIS, derivative, axis=1)
+    xi = _finite("xi", xi)
+    powers = np.stack([xi**k for k in range(coef.shape[1])])
+    return np.tensordot(coef, powers, axes=(1, 0))
+
+
+@dataclass(frozen=True)
+class QuarticSpan:
+    """Eq. (11): the quartic from (x0, xd0, xdd0) at t0 to (x_tau, xd_tau) at t0 + tau.
+
+    Before t0 the start state is extrapolated (x0 + xd0 (t - t0), zero acceleration); after
+    t0 + tau the end state likewise, so a span that ends at rest holds its final value.
+    """
+
+    t0: float
+    tau: float
+    x0: float
+    x_tau: float
+    xd0: float = 0.0
+    xd_tau: float = 0.0
+    xdd0: float = 0.0
+
+    def __post_init__(self):
+        for name in ("t0", "tau", "x0", "x_tau", "xd0", "xd_tau", "xdd0"):
+            object.__setattr__(
+                self, name, float(_finite(f"QuarticSpan.{name}", getattr(self, name)))
+            )
+        if self.tau <= 0.0:
+            raise ValueError(f"QuarticSpan.tau must be > 0 (span duration), got {self.tau}")
+
+    @property
+    def t_end(self) -> float:
+        return self.t0 + self.tau
+
+    def _coefficients(self) -> list[float]:
+        p = [self.x0, self.x_tau, self.tau * self.xd0, self.tau * self.xd_tau]
+        p.append(self.tau**2 * self.xdd0)
+        return (np.asarray(p) @ _BASIS).tolist()
+
+    def end_acceleration(self) -> float:
+        """x''(t0 + tau) = (12 (x0 - x_tau) + 6 tau (xd0 + xd_tau)) / tau^2 + xdd0."""
+        a = self._coefficients()
+        return (2 * a[2] + 6 * a[3] + 12 * a[4]) / self.tau**2
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        t = _time(t)
+        if t < self.t0:
+            return self.x0 + self.xd0 * (t - self.t0), self.xd0, 0.0
+        if t > self.t_end:
+            return self.x_tau + self.xd_tau * (t - self.t_end), self.xd_tau, 0.0
+        xi, tau = (t - self.t0) / self.tau, self.tau
+        a0, a1, a2, a3, a4 = self._coefficients()
+        x = a0 + xi * (a1 + xi * (a2 + xi * (a3 + xi * a4)))
+        xd = (a1 + xi * (2 * a2 + xi * (3 * a3 + xi * 4 * a4))) / tau
+        xdd = (2 * a2 + xi * (6 * a3 + xi * 12 * a4)) / tau**2
+        return x, xd, xdd
+
+    def evaluate(self, ts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = _times(ts)
+        xi = np.clip((t - self.t0) / self.tau, 0.0, 1.0)
+        p = np.array([self.x0, self.x_tau, self.tau * self.xd0, self.tau * self.xd_tau])
+        p = np.append(p, self.tau**2 * self.xdd0)
+        x, xd, xdd = (np.tensordot(p, quartic_basis(xi, k), axes=1) / self.tau**k for k in range(3))
+        before, after = t < self.t0, t > self.t_end
+        x = np.where(before, self.x0 + self.xd0 * (t - self.t0), x)
+        x = np.where(after, self.x_tau + self.xd_tau * (t - self.t_end), x)
+        xd = np.where(before, self.xd0, np.where(after, self.xd_tau, xd))
+        xdd = np.where(before | after, 0.0, xdd)
+        return x, xd, xdd
+
+
+@dataclass(frozen=True)
+class SpanChain:
+    """Consecutive QuarticSpans, contiguous in time and C2 (x, xd, xdd continuous) at the knots.
+
+    Before the first span and after the last, the first/last span's extrapolation applies.
+    Build one from knot values with :func:`chain_spans`.
+    """
+
+    spans: tuple[QuarticSpan, ...]
+
+    def __post_init__(self):
+        spans = tuple(self.spans)
+        object.__setattr__(self, "spans", spans)
+        if not spans or not all(isinstance(s, QuarticSpan) for s in spans):
+            raise ValueError("SpanChain needs a non-empty sequence of QuarticSpan objects")
+        for k, (a, b) in enumerate(zip(spans[:-1], spans[1:], strict=True), start=1):
+            scale = 1e-9 * max(1.0, abs(a.t_end))
+            if abs(a.t_end - b.t0) > scale:
+                raise ValueError(
+                    f"SpanChain: span {k} ends at t={a.t_end} but span {k + 1} starts at t={b.t0};"
+                    " spans must be contiguous"
+                )
+            end = (a.x_tau, a.xd_tau, a.end_acceleration())
+            for name, left, right in zip(
+                ("x", "xd", "xdd"), end, (b.x0, b.xd0, b.xdd0), strict=True
+            ):
+                if abs(left - right) > 1e-9 * max(1.0, abs(left)):
+                    raise ValueError(
+                        f"SpanChain: {name} jumps at knot {k} (t={b.t0}): span {k} ends with "
+                        f"{left}, span {k + 1} starts with {right}; build chains with "
+                        "chain_spans(), which carries each end acceleration into the next xdd0"
+                    )
+        object.__setattr__(self, "_starts", [s.t0 for s in spans])
+
+    @property
+    def knots(self) -> np.ndarray:
+        """Start of every span and end of the last (len(spans) + 1 times)."""
+        return np.array([s.t0 for s in self.spans] + [self.spans[-1].t_end])
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        k = max(bisect.bisect_right(self._starts, _time(t)) - 1, 0)
+        return self.spans[k](t)
+
+    def evaluate(self, ts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = _times(ts)
+        idx = np.clip(np.searchsorted(self._starts, t, side="right") - 1, 0, len(self.spans) - 1)
+        out = np.zeros((3,) + t.shape)
+        for k, span in enumerate(self.spans):
+            mask = idx == k
+            if np.any(mask):
+                out[:, mask] = span.evaluate(t[mask])
+        return out[0], out[1], out[2]
+
+
+def chain_spans(t0: float, knots_t, knots_x, knots_xd=None, xdd0: float = 0.0) -> SpanChain:
+    """A C2 SpanChain starting at ``t0`` through the knots.
+
+    ``knots_t``: the N span end times (strictly increasing, the first > t0).
+    ``knots_x``: N + 1 positions (at t0, then at each knot).  ``knots_xd``: N + 1 velocities, or
+    None for start-stop motion (zero velocity at every knot).  ``xdd0``: acceleration at t0.  Each
+    span's start acceleration is the previous span's end acceleration, so x, xd, xdd are continuous
+    at the knots; the end acceleration of the last span is whatever the data imply.
+    """
+    t0 = float(_finite("chain_spans: t0", t0))
+    kt = _finite("chain_spans: knots_t", knots_t).ravel()
+    kx = _finite("chain_spans: knots_x", knots_x).ravel()
+    if kt.size < 1:
+        raise ValueError("chain_spans: knots_t needs at least one span end time")
+    times = np.concatenate([[t0], kt])
+    if np.any(np.diff(times) <= 0.0):
+        raise ValueError(
+            f"chain_spans: times t0={t0}, knots_t={kt.tolist()} must be strictly increasing "
+            "(every span needs a positive tau)"
+        )
+    if kx.size != kt.size + 1:
+        raise ValueError(
+            f"chain_spans: knots_x needs len(knots_t) + 1 = {kt.size + 1} values (x at t0 and at "
+            f"each knot), got {kx.size}"
+        )
+    if knots_xd is None:
+        kxd = np.zeros_like(kx)
+    else:
+        kxd = _finite("chain_spans: knots_xd", knots_xd).ravel()
+        if kxd.size != kx.size:
+            raise ValueError(f"chain_spans: knots_xd needs {kx.size} values, got {kxd.size}")
+    acc = float(_finite("chain_spans: xdd0", xdd0))
+    spans = []
+    for k in range(kt.size):
+        span = QuarticSpan(
+            times[k], times[k + 1] - times[k], kx[k], kx[k + 1], kxd[k], kxd[k + 1], acc
+        )
+        spans.append(span)
+        acc = span.end_acceleration()
+    return SpanChain(tuple(spans))
+
+
+class SplineProgram:
+    """C2 cubic spline (scipy CubicSpline) through samples (t_i, x_i).
+
+    Outside [t_0, t_last] the end value is extrapolated with the end velocity and zero acceleration
+    (a polynomial extrapolation would run away).  ``bc_type`` as in scipy ('not-a-knot',
+    'natural', 'clamped' = zero end velocities, ...).
+    """
+
+    def __init__(self, t, x, bc_type="not-a-knot"):
+        t = _finite("SplineProgram: t", t).ravel()
+        x = _finite("SplineProgram: x", x).ravel()
+        if t.size < 2 or t.size != x.size:
+            raise ValueError(
+                "SplineProgram needs at least 2 samples with len(t) == len(x); "
+                f"got {t.size}, {x.size}"
+            )
+        if np.any(np.diff(t) <= 0.0):
+            raise ValueError("SplineProgram: sample times t must be strictly increasing")
+        self._spline = CubicSpline(t, x, bc_type=bc_type)
+        self._d1, self._d2 = self._spline.derivative(1), self._spline.derivative(2)
+        self.t_start, self.t_end = float(t[0]), float(t[-1])
+
+    def evaluate(self, ts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = _times(ts)
+        tc = np.clip(t, self.t_start, self.t_end)
+        xd = self._d1(tc)
+        x = self._spline(tc) + xd * (t - tc)
+        return x, xd, np.where(t == tc, self._d2(tc), 0.0)
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        x, xd, xdd = self.evaluate(float(t))
+        return float(x), float(xd), float(xdd)
+
+
+_EPS = np.finfo(float).eps
+
+
+def _step(t: float, power: float) -> float:
+    h = _EPS**power * max(1.0, abs(t))
+    return (t + h) - t  # an exactly representable step
+
+
+class _LoopEvaluate:
+    def evaluate(self, ts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = _times(ts)
+        out = np.array([self(ti) for ti in t.ravel()], dtype=float).reshape(t.shape + (3,))
+        return out[..., 0], out[..., 1], out[..., 2]
+
+
+def _checked(name: str, t: float, values) -> tuple[float, float, float]:
+    vals = tuple(float(v) for v in values)
+    if not all(math.isfinite(v) for v in vals):
+        raise ValueError(f"{name} returned a non-finite value {vals} at t={t}")
+    return vals
+
+
+class FunctionProgram(_LoopEvaluate):
+    """A program from a function ``f(t)`` with optional derivatives ``df``, ``ddf``.
+
+    Missing derivatives come from central differences: xd with step eps^(1/3) max(1, |t|)
+    (error O(h^2) + O(eps/h), about 1e-10 relative), xdd from f with step eps^(1/4) max(1, |t|)
+    (O(h^2) + O(eps/h^2), about 1e-8 relative), or from df with the eps^(1/3) step when df is given.
+    """
+
+    def __init__(self, f: Callable, df: Callable | None = None, ddf: Callable | None = None):
+        for name, g in (("f", f), ("df", df), ("ddf", ddf)):
+            if g is not None and not callable(g):
+                raise ValueError(f"FunctionProgram: {name} must be callable, got {g!r}")
+        if f is None:
+            raise ValueError("FunctionProgram: f must be a callable of t")
+        self.f, self.df, self.ddf = f, df, ddf
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        t = float(t)
+        f, df = self.f, self.df
+        x = float(f(t))
+        if df is not None:
+            xd = float(df(t))
+        else:
+            h = _step(t, 1 / 3)
+            xd = (float(f(t + h)) - float(f(t - h))) / (2 * h)
+        if self.ddf is not None:
+            xdd = float(self.ddf(t))
+        elif df is not None:
+            h = _step(t, 1 / 3)
+            xdd = (float(df(t + h)) - float(df(t - h))) / (2 * h)
+        else:
+            h = _step(t, 1 / 4)
+            xdd = (float(f(t + h)) - 2 * x + float(f(t - h))) / h**2
+        return _checked("FunctionProgram", t, (x, xd, xdd))
+
+
+class TupleProgram(_LoopEvaluate):
+    """A program from a function ``g(t) -> (x, xd, xdd)``."""
+
+    def __init__(self, g: Callable):
+        if not callable(g):
+            raise ValueError(f"TupleProgram: g must be callable, got {g!r}")
+        self.g = g
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        values = tuple(self.g(float(t)))
+        if len(values) != 3:
+            raise ValueError(f"TupleProgram: g(t) must return (x, xd, xdd), got {values!r}")
+        return _checked("TupleProgram", t, values)
+
+
+@dataclass(frozen=True)
+class ConstantProgram:
+    """x(t) = value, zero derivatives."""
+
+    value: float
+
+    def __post_init__(self):
+        _finite("ConstantProgram.value", self.value)
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        _time(t)
+        return float(self.value), 0.0, 0.0
+
+    def evaluate(self, ts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = _times(ts)
+        return np.full(t.shape, float(self.value)), np.zeros(t.shape), np.zeros(t.shape)
+
+
+def as_program(obj, probe_t: float = 0.0):
+    """A program from a number (constant), a program (returned as is), or a callable of t.
+
+    A callable is called once at ``probe_t``: if it returns three values it is a
+    :class:`TupleProgram`, if it returns one number a :class:`FunctionProgram`.
+    """
+    if isinstance(obj, (int, float, np.number)) and not isinstance(obj, bool):
+        return ConstantProgram(float(obj))
+    if callable(obj) and callable(getattr(obj, "evaluate", None)):
+        return obj
+    if not callable(obj):
+        raise ValueError(
+            f"as_program: expected a number, a callable of t or a program, got {type(obj).__name__}"
+        )
+    probe = obj(probe_t)
+    if np.ndim(probe) == 0:
+        return FunctionProgram(obj)
+    if np.shape(probe) == (3,):
+        return TupleProgram(obj)
+    raise ValueError(
+        f"as_program: {obj!r}(t) must return a number or (x, xd, xdd); got shape {np.shape(probe)}"
+    )
+
+
+class VectorProgram:
+    """Stacks scalar programs: __call__ gives three arrays of shape (n,), evaluate(ts) gives
+    three arrays of shape (n, len(ts)) (rows = programs, as in a Drake VectorLog)."""
+
+    def __init__(self, programs: Sequence):
+        self.programs = tuple(as_program(p) for p in programs)
+        if not self.programs:
+            raise ValueError("VectorProgram needs at least one program")
+
+    def __len__(self) -> int:
+        return len(self.programs)
+
+    def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        out = np.array([p(t) for p in self.programs], dtype=float)
+        return out[:, 0], out[:, 1], out[:, 2]
+
+    def evaluate(self, ts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        rows = [p.evaluate(ts) for p in self.programs]
+        return tuple(np.stack([np.asarray(r[k], dtype=float) for r in rows]) for k in range(3))
+
+
+def _skew_shape(xi, skew):
+    """s(xi) = c xi (1 - xi)^k with unit peak at xi = 1/(1 + k) (k = 1: 4 xi (1 - xi)), and its
+    first two xi-derivatives; zero outside [0, 1]."""
+    k = 1.0 if skew is None else float(skew)
+    if not (math.isfinite(k) and k > 0.0):
+        raise ValueError(f"reaction_z: skew must be a finite exponent > 0 (or None), got {skew!r}")
+    xi = np.asarray(xi, dtype=float)
+    peak = 1.0 / (1.0 + k)
+    c = 1.0 / (peak * (1.0 - peak) ** k)
+    u = np.clip(1.0 - xi, 0.0, 1.0)
+    inside = (xi > 0.0) & (xi < 1.0)
+    v = np.where(inside, xi, 0.0)
+    uk2 = np.where(inside, u, 1.0) ** (k - 2.0)  # inside only: (1 - xi)^(k - 2) may be singular
+    s = c * v * u**k
+    ds = np.where(inside, c * u * uk2 * (u - k * v), 0.0)
+    dds = np.where(inside, c * k * uk2 * ((k - 1.0) * v - 2.0 * u), 0.0)
+    return s, ds, dds
+
+
+def _check_alphas(**alphas):
+    for name, a in alphas.items():
+        if not (math.isfinite(a) and a > 0.0):
+            raise ValueError(f"eq. (12) law: {name} must be a finite exponent > 0, got {a!r}")
+
+
+def _power_terms(s, ds, dds, alpha):
+    """s^alpha and its xi-derivatives where s > 0 (zero elsewhere)."""
+    pos = s > 0.0
+    sp = np.where(pos, s, 1.0)
+    g = np.where(pos, sp**alpha, 0.0)
+    dg = np.where(pos, alpha * sp ** (alpha - 1.0) * ds, 0.0)
+    ddg = alpha * (alpha - 1.0) * sp ** (alpha - 2.0) * ds**2 + alpha * sp ** (alpha - 1.0) * dds
+    return g, dg, np.where(pos, ddg, 0.0)
+
+
+def reaction_z_terms(xi, A_1, A_2, alpha_1, alpha_2, skew=None):
+    """Eq. (12) vertical law and its first two xi-derivatives (zero outside the open span)."""
+    _check_alphas(alpha_1=alpha_1, alpha_2=alpha_2)
+    s, ds, dds = _skew_shape(xi, skew)
+    g1, g2 = _power_terms(s, ds, dds, alpha_1), _power_terms(s, ds, dds, alpha_2)
+    return tuple(A_1 * (a - A_2 * b) for a, b in zip(g1, g2, strict=True))
+
+
+def reaction_z(xi, A_1, A_2, alpha_1, alpha_2, skew=None):
+    """Eq. (12): R_z = A_1 ((4 xi (1 - xi))^alpha_1 - A_2 (4 xi (1 - xi))^alpha_2), zero outside
+    [0, 1].  ``skew = k`` replaces 4 xi (1 - xi) by xi (1 - xi)^k scaled to a unit peak at
+    xi = 1/(1 + k) (k > 1: early peak; the paper's printed (1 - xi)^2 is k = 2 with A_1, A_2
+    rescaled).
+    A_2 > 0 with alpha_2 > alpha_1 gives two peaks iff A_2 alpha_2 > alpha_1."""
+    return reaction_z_terms(xi, A_1, A_2, alpha_1, alpha_2, skew)[0]
+
+
+def reaction_x_terms(xi, A_x, A_1, alpha_x):
+    """Eq. (12) horizontal law and its first two xi-derivatives (zero outside the open span)."""
+    _check_alphas(alpha_x=alpha_x)
+    xi = np.asarray(xi, dtype=float)
+    inside, w = (xi > 0.0) & (xi < 1.0), 2.0 * math.pi * alpha_x
+    amp = np.where(inside, A_x * A_1, 0.0)
+    return amp * np.sin(w * xi), amp * w * np.cos(w * xi), -amp * w**2 * np.sin(w * xi)
+
+
+def reaction_x(xi, A_x, A_1, alpha_x):
+    """Eq. (12): R_x = A_x A_1 sin(alpha_x 2 pi xi) on [0, 1], zero outside."""
+    xi = np.asarray(xi, dtype=float)
+    value = A_x * A_1 * np.sin(2.0 * math.pi * alpha_x * xi)
+    _check_alphas(alpha_x=alpha_x)
+    return np.where((xi >= 0.0) & (xi <= 1.0), value, 0.0)
+
+
+@dataclass(frozen=True)
+class ReactionLaw:
+    """Eq. (12) as a program on [t0, t0 + tau]: ``kind`` 'z' (vertical, A_1, A_2, alpha_1,
+    alpha_2, skew) or 'x' (horizontal, A_x, A_1, alpha_x); analytic time derivatives.
+
+    Zero outside the open span (t0, t0 + tau) and at its end points: the law is continuous
+    there, its derivatives jump (and grow without bound near the ends when alpha < 2).
+    """
+
+    t0: float
+    tau: float
+    kind: str = "z"
+    A_1: float = 1.0
+    A_2: float = 0.0
+    alpha_1: float = 1.0
+    alpha_2: float = 2.0
+    A_x: float = 1.0
+    alpha_x: float = 1.0
+    skew: float | None = None
+
+    def __post_init__(self):
+        for name in ("t0", "tau", "A_1", "A_2", "A_x"):
+            _finite(f"ReactionLaw.{name}", getattr(self, name))
+        if self.tau <= 0.0:
+            raise ValueError(f"ReactionLaw.tau must be > 0 (span duration), got {self.tau}")
+        if self.kind not in ("x", "z"):
+            raise ValueError(f"ReactionLaw.kind must be 'x' or 'z', got {self.kind!r}")
+        self.evaluate(self.t0 + 0.5 * self.tau)  # validates exponents and skew
+
+    def evaluate(self, ts) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        t = _times(ts)
+        xi = (t - self.t0) / self.tau
+        if self.kind == "z":
+            terms = reaction_z_terms(xi, self.A_1, self.A_2, self.alpha_1, self.alpha_2, self.skew)
+        else:
+            terms = reaction_x_terms(xi, self.A_x, self.A_1, self.alpha_x)
+        return tuple(np.asarray(v / self.tau**k, dtype=float) for k, v in enumerate(terms))
+
+    def __call__(self, t: float) -> tuple[float, float, float]:
+        t = _time(t)
+        if not self.t0 < t < self.t0 + self.tau:  # cheap off-span path (~50 us on the span)
+            return 0.0, 0.0, 0.0
+        return tuple(float(v) for v in self.evaluate(t))
+
+
+def local_maxima(y) -> np.ndarray:
+    """Indices i of strict interior local maxima, y[i-1] < y[i] > y[i+1]."""
+    y = _finite("local_maxima: y", y).ravel()
+    return np.flatnonzero((y[1:-1] > y[:-2]) & (y[1:-1] > y[2:])) + 1
+
+
+def reaction_z_peaks(A_1, A_2, alpha_1, alpha_2, skew=None, n: int = 4001) -> np.ndarray:
+    """xi of the local maxima of the eq. (12) vertical law, on an n-point grid of [0, 1]
+    (n odd, so xi = 0.5 is a grid point)."""
+    xi = np.linspace(0.0, 1.0, n | 1)
+    return xi[local_maxima(reaction_z(xi, A_1, A_2, alpha_1, alpha_2, skew))]
