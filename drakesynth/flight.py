@@ -1,0 +1,407 @@
+"""The flight phase: a programmed tuck by non-stationary constraints, internal torques only.
+
+After take-off only gravity acts, so with L = the floating-base rows and R = 0 (METHOD.md
+section 2) the centre of mass follows a parabola and the central angular momentum stays
+constant whatever the joints do.  Every hinge follows a C2 chain of quartic spans (eq. 11):
+from its take-off angle and rate into the tuck, held, then opened into the landing posture.  The
+opening time is not a constant: :func:`solve_opening_time` finds the one that lands the requested
+number of backward rotations (pelvis angle change from take-off to landing), the landing being the
+instant the lowest foot contact point comes back down to the platform's top.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import MeshcatVisualizer
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import EventStatus
+from scipy.optimize import brentq
+
+from drakesynth.constraints import CoordinateProgram
+from drakesynth.plant import (
+    ARCH_JOINTS,
+    HINGES,
+    TUCK_POSTURE,
+    hinge_position_indices,
+    hinge_velocity_indices,
+    lowest_contact_height,
+    make_plant,
+)
+from drakesynth.programs import chain_spans
+from drakesynth.synthesis import MotionSynthesizer, StabilizationConfig, connect_synthesizer
+
+#: Opened for landing: arms overhead, knees and hips slightly flexed to absorb the impact.
+LANDING_POSTURE = {
+    **{name: 0.0 for name in HINGES},
+    "ankle": 0.15,
+    "knee": 0.45,
+    "hip": -0.45,
+    "shoulder": 2.6,
+    "elbow": 0.1,
+}
+#: The chain of bodies from the base to the pelvis: its absolute pitch is the base angle plus
+#: these hinges (all turn about -y).
+PELVIS_CHAIN = ("talocalcaneal", "ankle", "knee", "hip")
+
+
+@dataclass
+class FlightConfig:
+    """Programs and numerics of the flight phase (times in s, angles in rad)."""
+
+    tuck_duration: float = 0.22  # take-off posture -> tuck
+    open_duration: float = 0.28  # tuck -> landing posture
+    arch_relax: float = 0.10  # foot arch back to rest after take-off
+    tuck: dict = field(default_factory=lambda: dict(TUCK_POSTURE))
+    landing: dict = field(default_factory=lambda: dict(LANDING_POSTURE))
+    rotations: float = 4.0  # backward rotations to land
+    platform_height: float = 0.0  # m, where the flight ends
+    integrator: str = "runge_kutta5"
+    accuracy: float = 1e-6
+    sample_period: float = 0.004  # s, recorded samples
+    max_wall_time: float = 120.0  # s per flight simulation
+
+    def __post_init__(self):
+        for key in (
+            "tuck_duration",
+            "open_duration",
+            "arch_relax",
+            "rotations",
+            "accuracy",
+            "sample_period",
+            "max_wall_time",
+        ):
+            value = getattr(self, key)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(
+                    f"FlightConfig.{key} must be a positive finite number, got {value}"
+                )
+        for posture in ("tuck", "landing"):
+            unknown = set(getattr(self, posture)) - set(HINGES)
+            if unknown:
+                raise ValueError(f"FlightConfig.{posture}: unknown joints {sorted(unknown)}")
+
+
+def _settling_knots(t0, t1, x0, v0, a0, x1):
+    """Knots (t, x, xd) of two quartic spans from (x0, v0, a0) at t0 to rest at x1 at t1 with zero
+    end acceleration too (one quartic cannot stop with zero acceleration: its end acceleration
+    (12 (x0 - x1) + 6 tau (v0 + v1)) / tau^2 + a0 is fixed by the other five conditions).  The
+    mid-point velocity is solved so that the second span ends with zero acceleration."""
+    ta = tb = 0.5 * (t1 - t0)
+    xm = 0.5 * (x0 + x1)
+    # end acceleration of span A, then of span B, both linear in the mid-point velocity vm
+    a_a0 = 12 * (x0 - xm) / ta**2 + 6 * v0 / ta + a0
+    c = 12 * (xm - x1) / tb**2 + a_a0
+    vm = -c / (6 / tb + 6 / ta)
+    return [t0 + ta, t1], [xm, x1], [vm, 0.0]
+
+
+def hinge_programs(q_hinge, v_hinge, t0, t_open, config: FlightConfig) -> dict:
+    """One C2 quartic-span chain per hinge: into the tuck, held, opened; each transition ends at
+    rest with zero acceleration, so the hold is exact.  Arch joints relax to their rest angle."""
+    t_tucked = t0 + config.tuck_duration
+    if t_open <= t_tucked:
+        raise ValueError(
+            f"opening time {t_open:.3f} s is before the tuck is reached ({t_tucked:.3f} s)"
+        )
+    t_land = t_open + config.open_duration
+    programs = {}
+    for name, q0, v0 in zip(HINGES, q_hinge, v_hinge, strict=True):
+        if name in ARCH_JOINTS:
+            kt, kx, kv = _settling_knots(t0, t0 + config.arch_relax, q0, v0, 0.0, 0.0)
+        else:
+            tuck, land = config.tuck.get(name, 0.0), config.landing.get(name, 0.0)
+            kt, kx, kv = _settling_knots(t0, t_tucked, q0, v0, 0.0, tuck)
+            kt2, kx2, kv2 = _settling_knots(t_open, t_land, tuck, 0.0, 0.0, land)
+            kt, kx, kv = kt + [t_open] + kt2, kx + [tuck] + kx2, kv + [0.0] + kv2
+        programs[name] = chain_spans(t0, kt, [q0] + kx, [v0] + kv)
+    return programs
+
+
+@dataclass
+class FlightRun:
+    """What one flight simulation produced."""
+
+    t_open: float
+    landing_time: float
+    rotations: float
+    landing_state: np.ndarray
+    samples_t: np.ndarray
+    samples_x: np.ndarray
+    samples_vdot: np.ndarray
+    samples_tau: np.ndarray
+    samples_power: np.ndarray
+    samples_residual: np.ndarray
+    wall_time: float
+    steps: int
+
+
+def pelvis_angle(q, plant, instance) -> np.ndarray:
+    """Absolute backward pitch of the pelvis [rad], unwrapped by construction (sum of angles)."""
+    q = np.atleast_2d(q)
+    theta = q[:, plant.GetJointByName("base", instance).position_start() + 2]
+    return theta + q[:, hinge_position_indices(plant, instance, PELVIS_CHAIN)].sum(axis=1)
+
+
+class _Flight:
+    """A flight diagram built for one set of programs.
+
+    Hinge programs prescribe accelerations as polynomials of t, which runge_kutta5 integrates
+    exactly, so the flight needs no Baumgarte terms (benchmarks/bench_engine.py: with omega = 40
+    the steps double and the residual does not improve)."""
+
+    def __init__(self, x0, t0, t_open, config, meshcat=None):
+        # The platform is only drawn: the flight ends before the feet reach it.
+        self.setup = make_plant(time_step=0.0, platform=meshcat is not None)
+        plant, instance = self.setup.plant, self.setup.human
+        q0, v0 = x0[: plant.num_positions()], x0[plant.num_positions() :]
+        q_h = q0[hinge_position_indices(plant, instance)]
+        v_h = v0[hinge_velocity_indices(plant, instance)]
+        programs = hinge_programs(q_h, v_h, t0, t_open, config)
+        # Steps end at the knots: inside a span the program is a polynomial RK5 integrates exactly.
+        self.knots = sorted({float(k) for p in programs.values() for k in p.knots})
+        constraints = [CoordinateProgram(n, p, name=f"{n} program") for n, p in programs.items()]
+        self.synth = self.setup.builder.AddSystem(
+            MotionSynthesizer(
+                plant,
+                programs=constraints,
+                model_instance=instance,
+                stabilization=StabilizationConfig(omega=0.0, omega_v=0.0),
+            )
+        )
+        connect_synthesizer(self.setup.builder, plant, self.synth)
+        if meshcat is not None:
+            MeshcatVisualizer.AddToBuilder(self.setup.builder, self.setup.scene_graph, meshcat)
+        self.diagram = self.setup.builder.Build()
+        self.simulator = Simulator(self.diagram)
+        self.context = self.simulator.get_mutable_context()
+        self.context.SetTime(t0)
+        self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
+        plant.SetPositionsAndVelocities(self.plant_context, x0)
+        integrator = self.simulator.get_mutable_integrator()
+        from pydrake.systems.analysis import ResetIntegratorFromFlags
+
+        ResetIntegratorFromFlags(self.simulator, config.integrator, 0.01)
+        self.simulator.get_mutable_integrator().set_target_accuracy(config.accuracy)
+        del integrator
+        self.simulator.Initialize()
+
+
+def simulate_flight(
+    x0, t0, t_open, config: FlightConfig, record=False, meshcat=None, resume=None
+) -> FlightRun:
+    """Flies from take-off state ``x0`` (plant order, nq + nv) at ``t0`` until landing
+    (shown live in ``meshcat`` when given).  ``resume = (t, x)`` starts from a state of an earlier
+    run of the same take-off at a time before both runs' openings (the programs coincide there).
+    """
+    x0 = np.asarray(x0, dtype=float)
+    if not np.isfinite(x0).all():
+        raise ValueError("take-off state holds NaN or inf")
+    flight = _Flight(x0, t0, t_open, config, meshcat)
+    plant, pc = flight.setup.plant, flight.plant_context
+    instance = flight.setup.human
+    start = time.perf_counter()
+    v_z = plant.CalcCenterOfMassTranslationalVelocityInWorld(pc)[2]
+    if v_z <= 0:
+        raise ValueError(f"take-off vertical CoM velocity {v_z:.3f} m/s is not upward: no flight")
+    t_apex = t0 + v_z / 9.81
+    t_end_bound = t0 + 4.0 * v_z / 9.81 + 1.0
+    history = {"t": [], "x": [], "h": []}
+    if resume is not None:
+        if record or not t0 <= resume[0] <= t_open:
+            raise ValueError("resume needs a time between take-off and the opening, without record")
+        flight.context.SetTime(resume[0])
+        plant.SetPositionsAndVelocities(pc, resume[1])
+        flight.simulator.Initialize()
+
+    def sample():
+        history["t"].append(flight.context.get_time())
+        history["x"].append(plant.GetPositionsAndVelocities(pc).copy())
+        history["h"].append(lowest_contact_height(plant, pc, instance) - config.platform_height)
+
+    def monitor(context):
+        t = context.get_time()
+        if time.perf_counter() - start > config.max_wall_time:
+            return EventStatus.Failed(
+                flight.synth, f"flight exceeded its wall-time budget at t={t:.3f} s"
+            )
+        if t > t_apex and lowest_contact_height(plant, pc, instance) < config.platform_height:
+            return EventStatus.ReachedTermination(flight.synth, "landed")
+        return EventStatus.DidNothing()
+
+    flight.simulator.set_monitor(monitor)
+    results = {"vdot": [], "tau": [], "power": [], "res": []}
+
+    def sample_outputs():
+        res = flight.synth.GetOutputPort("result").Eval(
+            flight.synth.GetMyContextFromRoot(flight.context)
+        )
+        results["vdot"].append(res.vdot.copy())
+        results["tau"].append(
+            flight.synth.GetOutputPort("joint_torques")
+            .Eval(flight.synth.GetMyContextFromRoot(flight.context))
+            .copy()
+        )
+        results["power"].append(
+            flight.synth.GetOutputPort("joint_power")
+            .Eval(flight.synth.GetMyContextFromRoot(flight.context))
+            .copy()
+        )
+        results["res"].append(float(np.max(np.abs(res.position_residual), initial=0.0)))
+
+    p0 = plant.CalcCenterOfMassPositionInWorld(pc)
+    vcm0 = plant.CalcCenterOfMassTranslationalVelocityInWorld(pc)
+    H0 = plant.CalcSpatialMomentumInWorldAboutPoint(pc, p0).rotational()[1]
+    base = plant.GetJointByName("base", instance)
+
+    def project():
+        # Projection onto the flight invariants (METHOD.md section 1, drift stabilisation): the
+        # parabola of the CoM and the constant central momentum, through the base alone.
+        dt = flight.context.get_time() - t0
+        g = np.array([0.0, 0.0, -9.81])
+        q = plant.GetPositions(pc)
+        p = plant.CalcCenterOfMassPositionInWorld(pc)
+        q[base.position_start() : base.position_start() + 2] += (
+            p0 + vcm0 * dt + 0.5 * g * dt**2 - p
+        )[[0, 2]]
+        plant.SetPositions(pc, q)
+        p = plant.CalcCenterOfMassPositionInWorld(pc)
+        J = plant.CalcJacobianCenterOfMassTranslationalVelocity(
+            pc, JacobianWrtVariable.kV, plant.world_frame(), plant.world_frame()
+        )
+        vcm = J @ plant.GetVelocities(pc)
+        H = plant.CalcSpatialMomentumInWorldAboutPoint(pc, p).rotational()[1]
+        cols = slice(base.velocity_start(), base.velocity_start() + 3)
+        A = np.zeros((3, 3))
+        A[:2] = J[[0, 2], cols]
+        for k in range(3):
+            e = np.zeros(plant.num_velocities())
+            e[base.velocity_start() + k] = 1.0
+            A[2, k] = _momentum_y(plant, pc, p, e)
+        v = plant.GetVelocities(pc)
+        v[cols] += np.linalg.solve(A, np.r_[(vcm0 + g * dt - vcm)[[0, 2]], H0 - H])
+        plant.SetVelocities(pc, v)
+
+    sample()
+    if record:
+        sample_outputs()
+    period = config.sample_period if record else 0.05
+    steps = 0
+    t = flight.context.get_time()
+    knots = [k for k in flight.knots if k > t]
+    while True:
+        t = min(t + period, t_end_bound, *knots[:1])
+        knots = [k for k in knots if k > t]
+        status = flight.simulator.AdvanceTo(t)
+        sample()
+        if record:
+            sample_outputs()
+        if status.reason() == status.ReturnReason.kReachedTerminationCondition:
+            break
+        if record:
+            project()
+            steps += flight.simulator.get_integrator().get_num_steps_taken()
+            flight.simulator.Initialize()
+            history["x"][-1] = plant.GetPositionsAndVelocities(pc).copy()
+        if flight.context.get_time() >= t_end_bound:
+            raise RuntimeError(f"no landing before t = {t_end_bound:.2f} s (state at t = {t:.3f})")
+    wall = time.perf_counter() - start
+    # Landing instant: linear interpolation of the lowest point's height between the last samples.
+    (t_a, t_b), (h_a, h_b) = history["t"][-2:], history["h"][-2:]
+    s = h_a / (h_a - h_b) if h_a != h_b else 1.0
+    x_land = (1 - s) * history["x"][-2] + s * history["x"][-1]
+    phi = pelvis_angle(
+        np.array([x0[: plant.num_positions()], x_land[: plant.num_positions()]]), plant, instance
+    )
+    n = len(history["t"])
+    return FlightRun(
+        t_open=t_open,
+        landing_time=t_a + s * (t_b - t_a),
+        rotations=(phi[1] - phi[0]) / (2 * math.pi),
+        landing_state=x_land,
+        samples_t=np.array(history["t"]),
+        samples_x=np.array(history["x"]),
+        samples_vdot=np.array(results["vdot"]) if record else np.zeros((n, 0)),
+        samples_tau=np.array(results["tau"]) if record else np.zeros((n, 0)),
+        samples_power=np.array(results["power"]) if record else np.zeros((n, 0)),
+        samples_residual=np.array(results["res"]) if record else np.zeros(n),
+        wall_time=wall,
+        steps=flight.simulator.get_integrator().get_num_steps_taken(),
+    )
+
+
+def solve_opening_time(x0, t0, config: FlightConfig, progress=None) -> tuple[float, list]:
+    """The opening time that lands ``config.rotations`` backward rotations (Brent's method)."""
+    trials = []
+
+    checkpoints = []  # (t, x) of the first run: every later run resumes before its opening
+
+    def miss(t_open):
+        resume = max((c for c in checkpoints if c[0] <= t_open), default=None, key=lambda c: c[0])
+        run = simulate_flight(x0, t0, t_open, config, resume=resume)
+        if not checkpoints:
+            checkpoints.extend(zip(run.samples_t, run.samples_x, strict=True))
+        trials.append((t_open, run.rotations, run.landing_time))
+        if progress:
+            progress(
+                f"  opening at {t_open - t0:.4f} s after take-off -> {run.rotations:.4f} rotations"
+            )
+        return run.rotations - config.rotations
+
+    earliest = t0 + config.tuck_duration + 1e-3
+    # The latest sensible opening completes half the opening span before a ballistic landing;
+    # rotations grow with the opening time, so bracket downward from there.
+    plant_setup = make_plant(platform=False)
+    ctx = plant_setup.plant.CreateDefaultContext()
+    plant_setup.plant.SetPositionsAndVelocities(ctx, x0)
+    v_z = plant_setup.plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)[2]
+    late = t0 + 2 * v_z / 9.81 - config.open_duration * 0.5
+    if miss(late) < 0:
+        raise ValueError(
+            f"take-off angular momentum is too small for {config.rotations} rotations: even "
+            f"opening at the last moment lands {trials[-1][1]:.3f}; raise the push-off's momentum"
+        )
+    early = late
+    while True:
+        early = max(earliest, early - 0.25)
+        if miss(early) < 0:
+            break
+        if early == earliest:
+            raise ValueError(
+                f"even the earliest opening lands {trials[-1][1]:.3f} > {config.rotations} "
+                "rotations"
+            )
+    t_open = brentq(miss, early, trials[-2][0] if len(trials) > 2 else late, xtol=5e-4, maxiter=30)
+    return t_open, trials
+
+
+def _momentum_y(plant, context, p_WCcm, v) -> float:
+    """y-component of the central angular momentum for velocities ``v`` (linear in v)."""
+    saved = plant.GetVelocities(context).copy()
+    plant.SetVelocities(context, v)
+    h = plant.CalcSpatialMomentumInWorldAboutPoint(context, p_WCcm).rotational()[1]
+    plant.SetVelocities(context, saved)
+    return h
+
+
+def rigid_takeoff_state(plant, instance, q, v_com_xz, H_back) -> np.ndarray:
+    """A take-off state with posture ``q``, hinges at rest and the base velocity that gives the CoM
+    velocity ``v_com_xz`` [m/s] and central angular momentum ``H_back`` [kg m^2/s] (backward +)."""
+    context = plant.CreateDefaultContext()
+    plant.SetPositions(context, q)
+    base = plant.GetJointByName("base", instance).velocity_start()
+    A = np.zeros((3, 3))
+    for k in range(3):
+        v = np.zeros(plant.num_velocities())
+        v[base + k] = 1.0
+        plant.SetVelocities(context, v)
+        p = plant.CalcCenterOfMassPositionInWorld(context)
+        A[:2, k] = plant.CalcCenterOfMassTranslationalVelocityInWorld(context)[[0, 2]]
+        A[2, k] = -plant.CalcSpatialMomentumInWorldAboutPoint(context, p).rotational()[1]
+    v = np.zeros(plant.num_velocities())
+    v[base : base + 3] = np.linalg.solve(A, [v_com_xz[0], v_com_xz[1], H_back])
+    return np.concatenate([q, v])
