@@ -64,14 +64,14 @@ REFERENCE_POSTURE = {name: 0.0 for name in HINGES}
 #: elbow + = flexion): thighs on the chest, heels near the buttocks, hands on the shins.
 TUCK_POSTURE = {
     **REFERENCE_POSTURE,
-    "ankle": 0.5,
-    "knee": 2.3,
-    "hip": -2.3,
-    "lumbar": -0.25,
-    "thoracic": -0.25,
-    "neck": -0.2,
-    "shoulder": 0.75,
-    "elbow": 0.5,
+    "ankle": 0.6,
+    "knee": 2.45,
+    "hip": -2.45,
+    "lumbar": -0.3,
+    "thoracic": -0.3,
+    "neck": -0.3,
+    "shoulder": 0.7,
+    "elbow": 0.6,
 }
 
 
