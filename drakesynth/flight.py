@@ -360,6 +360,12 @@ def solve_opening_time(x0, t0, config: FlightConfig, progress=None) -> tuple[flo
     plant_setup.plant.SetPositionsAndVelocities(ctx, x0)
     v_z = plant_setup.plant.CalcCenterOfMassTranslationalVelocityInWorld(ctx)[2]
     late = t0 + 2 * v_z / 9.81 - config.open_duration * 0.5
+    if late <= earliest:
+        raise ValueError(
+            f"take-off vertical CoM velocity {v_z:.2f} m/s gives about {2 * v_z / 9.81:.2f} s of "
+            f"flight, too short to tuck ({config.tuck_duration} s) and open "
+            f"({config.open_duration} s); the push-off must give more height"
+        )
     if miss(late) < 0:
         raise ValueError(
             f"take-off angular momentum is too small for {config.rotations} rotations: even "

@@ -89,3 +89,8 @@ def test_kinematic_series_momentum_sign():
     x[0, 16 + 2] = 1.0  # base turning backward at 1 rad/s
     H = kinematic_series(setup.plant, setup.plant.CreateDefaultContext(), x, setup.human)["H_back"]
     assert H[0] > 9.0
+
+
+def test_too_short_a_flight_is_reported():
+    with pytest.raises(ValueError, match="too short to tuck"):
+        run(v_z=1.0, H_back=85.0, progress=None)
