@@ -53,8 +53,8 @@ PELVIS_CHAIN = ("talocalcaneal", "ankle", "knee", "hip")
 class FlightConfig:
     """Programs and numerics of the flight phase (times in s, angles in rad)."""
 
-    tuck_duration: float = 0.22  # take-off posture -> tuck
-    open_duration: float = 0.28  # tuck -> landing posture
+    tuck_duration: float = 0.16  # take-off posture -> tuck
+    open_duration: float = 0.20  # tuck -> landing posture
     arch_relax: float = 0.10  # foot arch back to rest after take-off
     tuck: dict = field(default_factory=lambda: dict(TUCK_POSTURE))
     landing: dict = field(default_factory=lambda: dict(LANDING_POSTURE))
