@@ -82,9 +82,12 @@ def fig_contact_forces(record):
     for ax, axis, label in zip(
         axes, (2, 0), ("vertical F_z [N]", "horizontal F_x [N]"), strict=True
     ):
+        mask = _support(record)
         for p in CONTACT_POINTS:
-            ax.plot(record.t, record.contact_force[p][:, axis], color=_COLOURS[p], label=_LABELS[p])
+            ax.plot(record.t[mask], record.contact_force[p][mask, axis], color=_COLOURS[p],
+                    label=_LABELS[p])  # fmt: skip
         ax.set_ylabel(label)
+        ax.set_xlim(record.t[mask][0], record.t[mask][-1])
     axes[0].legend(fontsize=8)
     return fig
 
@@ -97,6 +100,7 @@ def fig_contact_displacement(record):
             record.t[mask], record.p_WContact[p][mask, 2] * 1e3, color=_COLOURS[p], label=_LABELS[p]
         )
     ax.set_ylabel("z [mm] (platform top at 0)")
+    ax.set_xlim(record.t[mask][0], record.t[mask][-1])
     ax.legend(fontsize=8)
     return fig
 
