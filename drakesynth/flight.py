@@ -226,11 +226,10 @@ def simulate_flight(
     def monitor(context):
         t = context.get_time()
         if time.perf_counter() - start > config.max_wall_time:
-            return EventStatus.Failed(
-                flight.synth, f"flight exceeded its wall-time budget at t={t:.3f} s"
-            )
+            # (the plant, not a Python LeafSystem: Failed(<python system>) crashes pydrake 1.51)
+            return EventStatus.Failed(plant, f"flight exceeded its wall-time budget at t={t:.3f} s")
         if t > t_apex and lowest_contact_height(plant, pc, instance) < config.platform_height:
-            return EventStatus.ReachedTermination(flight.synth, "landed")
+            return EventStatus.ReachedTermination(plant, "landed")
         return EventStatus.DidNothing()
 
     flight.simulator.set_monitor(monitor)

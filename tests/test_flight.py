@@ -94,3 +94,8 @@ def test_kinematic_series_momentum_sign():
 def test_too_short_a_flight_is_reported():
     with pytest.raises(ValueError, match="too short to tuck"):
         run(v_z=1.0, H_back=85.0, progress=None)
+
+
+def test_a_flight_never_hangs_past_its_wall_time_budget():
+    with pytest.raises(RuntimeError, match="wall-time budget"):
+        run(v_z=6.0, H_back=85.0, config=FlightConfig(max_wall_time=1e-3), progress=None)
