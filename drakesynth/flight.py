@@ -296,16 +296,16 @@ def simulate_flight(
         t = min(t + period, t_end_bound, *knots[:1])
         knots = [k for k in knots if k > t]
         status = flight.simulator.AdvanceTo(t)
+        landed = status.reason() == status.ReturnReason.kReachedTerminationCondition
+        if record and not landed:
+            project()  # before sampling, so the recorded v-dot belongs to the recorded state
+            steps += flight.simulator.get_integrator().get_num_steps_taken()
+            flight.simulator.Initialize()
         sample()
         if record:
             sample_outputs()
-        if status.reason() == status.ReturnReason.kReachedTerminationCondition:
+        if landed:
             break
-        if record:
-            project()
-            steps += flight.simulator.get_integrator().get_num_steps_taken()
-            flight.simulator.Initialize()
-            history["x"][-1] = plant.GetPositionsAndVelocities(pc).copy()
         if flight.context.get_time() >= t_end_bound:
             raise RuntimeError(f"no landing before t = {t_end_bound:.2f} s (state at t = {t:.3f})")
     wall = time.perf_counter() - start
