@@ -16,6 +16,15 @@ from drakesynth.plant import CONTACT_POINTS
 
 #: Codes of the phases in ``MotionRecord.phase``.
 PHASES = ("support", "flight")
+#: Drake names the planar base coordinates in its own frame (x, y, qz); in the world they are
+#: x, z and the backward pitch.
+BASE_NAMES = {"base_x": "base_x", "base_y": "base_z", "base_qz": "base_pitch"}
+
+
+def position_names(plant) -> list[str]:
+    """Position names in plant order: the hinges' joint names and base_x, base_z, base_pitch."""
+    names = plant.GetPositionNames(add_model_instance_prefix=False, always_add_suffix=False)
+    return [BASE_NAMES.get(n, n) for n in names]
 
 
 @dataclass
