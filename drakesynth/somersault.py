@@ -1,0 +1,141 @@
+"""The main job: a 4-rotation backward tucked somersault from the compliant platform.
+
+Support phase (``drakesynth.support``: push-off on the platform from a touchdown state), handed
+over exactly at take-off to the flight phase (``drakesynth.flight``: programmed tuck whose opening
+time is solved to land the rotations), joined into one MotionRecord with a summary and the
+plausibility report a biomechanist expects.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from drakesynth.flight import FlightConfig, pelvis_angle, simulate_flight, solve_opening_time
+from drakesynth.plant import HINGES, make_plant
+from drakesynth.record import PHASES, MotionRecord, kinematic_series, position_names
+
+G = 9.81
+#: Peak joint torques of elite gymnasts, per side [N m] (Jackson 2010: hip extension 176, knee
+#: extension 286, ankle plantarflexion 128, shoulder 127); the merged model limbs carry two sides.
+PUBLISHED_MAXIMA = {"hip": 176.0, "knee": 286.0, "ankle": 128.0, "shoulder": 127.0}
+
+
+@dataclass
+class SomersaultConfig:
+    push_off: object = None  # drakesynth.support.PushOffConfig (its defaults when None)
+    flight: FlightConfig = field(default_factory=FlightConfig)
+
+
+def flight_record(run, plant, instance, t_offset=0.0) -> MotionRecord:
+    """The flight samples as a MotionRecord (phase code 1)."""
+    context = plant.CreateDefaultContext()
+    series = kinematic_series(plant, context, run.samples_x, instance)
+    nq = plant.num_positions()
+    return MotionRecord(
+        t=run.samples_t + t_offset,
+        phase=np.full(len(run.samples_t), PHASES.index("flight")),
+        q=run.samples_x[:, :nq],
+        v=run.samples_x[:, nq:],
+        vdot=run.samples_vdot,
+        tau=run.samples_tau,
+        power=run.samples_power,
+        p_WCcm=series["p_WCcm"],
+        v_WCcm=series["v_WCcm"],
+        H_back=series["H_back"],
+        q_names=position_names(plant),
+        tau_names=list(HINGES),
+        p_WContact=series["p_WContact"],
+        residual_max=run.samples_residual,
+    )
+
+
+def run_somersault(config: SomersaultConfig | None = None, progress=print, meshcat=None):
+    """Runs both phases (live in ``meshcat`` when given); returns (record, summary)."""
+    from drakesynth.support import PushOffConfig, run_push_off
+
+    config = config or SomersaultConfig()
+    timings = {}
+    start = time.perf_counter()
+    if progress:
+        progress("support phase: push-off on the platform ...")
+    support = run_push_off(config.push_off or PushOffConfig())
+    timings["support"] = time.perf_counter() - start
+    x_to, t_to = support.takeoff_state, support.takeoff_time
+    if progress:
+        progress(f"  take-off at {t_to:.3f} s; flight phase: solving the opening time ...")
+    start = time.perf_counter()
+    t_open, trials = solve_opening_time(x_to, t_to, config.flight, progress=progress)
+    timings["solve_opening"] = time.perf_counter() - start
+    start = time.perf_counter()
+    flight = simulate_flight(x_to, t_to, t_open, config.flight, record=True, meshcat=meshcat)
+    timings["flight"] = time.perf_counter() - start
+    setup = make_plant(platform=False)
+    record = MotionRecord.concatenate(
+        [support.record, flight_record(flight, setup.plant, setup.human)]
+    )
+    record.check_finite()
+    summary = summarize(record, support, flight, t_open, trials, setup, timings)
+    return record, summary
+
+
+def summarize(record, support, flight, t_open, trials, setup, timings) -> dict:
+    """The numbers of summary.json, with the plausibility report."""
+    plant, instance = setup.plant, setup.human
+    mass = plant.CalcTotalMass(plant.CreateDefaultContext())
+    fl = record.phase_mask("flight")
+    t_fl = record.t[fl]
+    v_to = record.v_WCcm[fl][0]
+    z0, z1 = record.p_WCcm[fl][0, 2], record.p_WCcm[fl][-1, 2]
+    flight_time = float(flight.landing_time - t_fl[0])
+    parabola = (v_to[2] + math.sqrt(v_to[2] ** 2 - 2 * G * (z1 - z0))) / G
+    H = record.H_back[fl]
+    phi = pelvis_angle(record.q[fl], plant, instance)
+    peaks = {n: float(np.abs(record.tau[:, i]).max()) for i, n in enumerate(record.tau_names)}
+    power = np.abs(record.power)
+    mean_power = power.mean(axis=0)
+    muscle = [i for i, n in enumerate(record.tau_names) if n not in HINGES[:4]]
+    shares = mean_power[muscle] / mean_power[muscle].sum()
+    flags = {
+        joint: {
+            "peak_model_Nm": peaks[joint],
+            "published_two_sides_Nm": 2 * limit if joint != "shoulder" else 2 * limit,
+            "exceeded": peaks[joint] > 2 * limit,
+        }
+        for joint, limit in PUBLISHED_MAXIMA.items()
+    }
+    return {
+        "rotations": float(flight.rotations),
+        "pelvis_angle_change_rad": float(phi[-1] - phi[0]),
+        "opening_time_after_takeoff_s": float(t_open - t_fl[0]),
+        "opening_search": [[float(a - t_fl[0]), float(r)] for a, r, _ in trials],
+        "flight_time_s": flight_time,
+        "flight_time_parabola_s": float(parabola),
+        "flight_time_error_rel": float(abs(flight_time - parabola) / parabola),
+        "takeoff_com_velocity_m_s": [float(v_to[0]), float(v_to[2])],
+        "H_back_takeoff": float(H[0]),
+        "H_back_landing": float(H[-1]),
+        "H_rel_change_flight": float(np.abs(H - H[0]).max() / abs(H[0])),
+        "H_back_touchdown": float(record.H_back[record.phase_mask("support")][0]),
+        "contact_time_s": float(support.summary["contact_time"]),
+        "peak_reaction_bw": float(support.summary["peak_reaction_bw"]),
+        "peak_joint_torques_Nm": peaks,
+        "peak_joint_power_W": {n: float(power[:, i].max()) for i, n in enumerate(record.tau_names)},
+        "mean_joint_power_W": {n: float(mean_power[i]) for i, n in enumerate(record.tau_names)},
+        "power_evenness": {
+            "muscle_joint_shares": {
+                record.tau_names[i]: float(s) for i, s in zip(muscle, shares, strict=True)
+            },
+            "normalised_entropy": float(
+                -(shares * np.log(shares + 1e-300)).sum() / np.log(len(shares))
+            ),
+        },
+        "largest_program_residual": float(record.residual_max.max()),
+        "switched_off": support.summary.get("switched_off", []),
+        "plausibility": {"torques": flags, "mass_kg": float(mass)},
+        "support": support.summary,
+        "wall_time_s": timings,
+    }

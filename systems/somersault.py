@@ -1,0 +1,125 @@
+"""The main job: a 4-rotation backward tucked somersault from an acrobatic platform.
+
+    python systems/somersault.py                # defaults, results in results/somersault
+    python systems/somersault.py --meshcat      # also shows the run live in Meshcat
+
+Support phase on the compliant platform (push-off from the touchdown state), flight with a
+programmed tuck whose opening time is solved to land the rotations, then every output of the
+study written atomically into ``--out``: figures (PNG, PDF), ``motion.csv``/``motion.npz``,
+``kinematics.mot``, ``summary.json`` and the standalone Meshcat replay ``replay.html``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+
+from drakesynth.flight import FlightConfig
+from drakesynth.results import write_results
+from drakesynth.somersault import SomersaultConfig, run_somersault
+from drakesynth.support import PushOffConfig
+
+#: Touchdown conditions settable from the command line: option -> (help, default getter).
+TOUCHDOWN_OPTIONS = {
+    "vx": "touchdown CoM horizontal velocity [m/s] (backward travel < 0)",
+    "vz": "touchdown CoM vertical velocity [m/s] (downward < 0)",
+    "H": "touchdown central angular momentum [kg m^2/s] (backward > 0)",
+    "foot-pitch": "touchdown foot pitch [rad] (backward > 0)",
+}
+
+
+def push_off_from_args(args, defaults: PushOffConfig) -> PushOffConfig:
+    """PushOffConfig with the command line's touchdown conditions."""
+    return dataclasses.replace(
+        defaults, v_cm=(args.vx, args.vz), H_back=args.H, foot_pitch=args.foot_pitch
+    )
+
+
+def run(
+    out: Path,
+    push_off: PushOffConfig | None = None,
+    flight: FlightConfig | None = None,
+    meshcat=None,
+    progress=print,
+) -> dict:
+    """Runs the study and writes its results; returns the summary."""
+    start = time.perf_counter()
+    config = SomersaultConfig(push_off=push_off or PushOffConfig(), flight=flight or FlightConfig())
+    record, summary = run_somersault(config, progress=progress, meshcat=meshcat)
+    summary["wall_time_s"]["total_synthesis"] = time.perf_counter() - start
+    if progress:
+        progress(f"writing results into {out} ...")
+    write_results(out, record, summary)
+    return summary
+
+
+def report(summary: dict) -> str:
+    """The plausibility report, as printed."""
+    lines = [
+        f"rotations {summary['rotations']:.3f}; flight {summary['flight_time_s']:.3f} s "
+        f"(parabola {summary['flight_time_parabola_s']:.3f} s, "
+        f"error {100 * summary['flight_time_error_rel']:.2f} %)",
+        f"take-off CoM velocity (x, z) = ({summary['takeoff_com_velocity_m_s'][0]:.2f}, "
+        f"{summary['takeoff_com_velocity_m_s'][1]:.2f}) m/s; central momentum "
+        f"{summary['H_back_touchdown']:.1f} -> {summary['H_back_takeoff']:.1f} kg m^2/s "
+        f"(touchdown -> take-off), {summary['H_back_landing']:.1f} at landing",
+        f"contact {summary['contact_time_s']:.3f} s, peak reaction "
+        f"{summary['peak_reaction_bw']:.2f} body weights",
+    ]
+    for joint, flag in summary["plausibility"]["torques"].items():
+        mark = "EXCEEDS" if flag["exceeded"] else "within"
+        lines.append(
+            f"peak {joint} torque {flag['peak_model_Nm']:.0f} N m {mark} the published "
+            f"{flag['published_two_sides_Nm']:.0f} N m (both sides, Jackson 2010)"
+        )
+    switched = summary.get("switched_off") or []
+    lines.append(
+        "switched off: " + (", ".join(s["name"] for s in switched) if switched else "none")
+    )
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("results/somersault"),
+        help="output folder (replaced atomically)",
+    )
+    parser.add_argument("--rotations", type=float, default=4.0, help="backward rotations to land")
+    parser.add_argument("--meshcat", action="store_true", help="show the run live in Meshcat")
+    defaults = PushOffConfig()
+    values = dict(vx=defaults.v_cm[0], vz=defaults.v_cm[1], H=defaults.H_back,
+                  **{"foot-pitch": defaults.foot_pitch})  # fmt: skip
+    for option, text in TOUCHDOWN_OPTIONS.items():
+        parser.add_argument(f"--{option}", type=float, default=values[option],
+                            help=f"{text}; default %(default)s")  # fmt: skip
+    args = parser.parse_args(argv)
+    numbers = [args.vx, args.vz, args.H, args.foot_pitch, args.rotations]
+    if not all(math.isfinite(v) for v in numbers):
+        parser.error("every numeric option must be finite")
+    if args.rotations <= 0:
+        parser.error(f"--rotations must be positive, got {args.rotations}")
+    try:
+        push_off = push_off_from_args(args, defaults)
+        flight = FlightConfig(rotations=args.rotations)
+    except ValueError as err:
+        parser.error(str(err))
+    meshcat = None
+    if args.meshcat:
+        from pydrake.geometry import StartMeshcat
+
+        meshcat = StartMeshcat()
+    summary = run(args.out, push_off, flight, meshcat=meshcat)
+    print(report(summary))
+    print(json.dumps(summary["wall_time_s"], indent=1))
+    print(f"results in {args.out}")
+
+
+if __name__ == "__main__":
+    main()

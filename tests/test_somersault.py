@@ -1,0 +1,96 @@
+"""The main job end to end: the default somersault run, its files, its replay and its CLI."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from drakesynth.plant import make_plant
+from drakesynth.replay import check_html_in_browser
+from drakesynth.results import read_results
+from systems.somersault import main, run
+
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory):
+    out = tmp_path_factory.mktemp("somersault") / "results"
+    summary = run(out, progress=None)
+    return out, summary
+
+
+def test_four_rotations_and_the_flight_physics(study):
+    out, summary = study
+    assert summary["rotations"] == pytest.approx(4.0, abs=0.05)
+    assert summary["H_rel_change_flight"] <= 1e-8
+    assert summary["flight_time_error_rel"] <= 0.01
+    record, _ = read_results(out)
+    flight = record.phase_mask("flight")
+    setup = make_plant(platform=False)
+    plant, context = setup.plant, setup.plant.CreateDefaultContext()
+    world = plant.world_frame()
+    for i in np.flatnonzero(flight)[::25]:
+        plant.SetPositions(context, record.q[i])
+        plant.SetVelocities(context, record.v[i])
+        J = plant.CalcJacobianCenterOfMassTranslationalVelocity(
+            context, JacobianWrtVariable.kV, world, world
+        )
+        bias = plant.CalcBiasCenterOfMassTranslationalAcceleration(
+            context, JacobianWrtVariable.kV, world, world
+        )
+        np.testing.assert_allclose(J @ record.vdot[i] + bias, [0, 0, -G], atol=1e-8 * G)
+    H = record.H_back[flight]
+    assert np.abs(H - H[0]).max() <= 1e-8 * abs(H[0])
+
+
+def test_every_output_exists_parses_and_agrees(study):
+    out, summary = study
+    for name in ("motion.csv", "motion.npz", "kinematics.mot", "summary.json", "replay.html"):
+        assert (out / name).is_file(), name
+    for fig in ("fig3_contact_paths", "fig4_contact_forces", "fig5_contact_displacement",
+                "fig6_stick_sequence", "fig7_angular_momentum", "fig8_com_velocity",
+                "fig9_joint_torques"):  # fmt: skip
+        for ext in ("png", "pdf"):
+            assert (out / "figures" / f"{fig}.{ext}").stat().st_size > 1000
+    from_npz, saved = read_results(out, "npz")
+    from_csv, _ = read_results(out, "csv")
+    for key in ("t", "q", "v", "vdot", "tau", "power", "H_back"):
+        np.testing.assert_allclose(getattr(from_csv, key), getattr(from_npz, key), rtol=1e-15)
+        assert np.isfinite(getattr(from_npz, key)).all()
+    assert json.loads((out / "summary.json").read_text())["rotations"] == saved["rotations"]
+    data = np.load(out / "motion.npz", allow_pickle=False)
+    assert data["q"].shape[1] == 16 and data["tau"].shape[1] == 13
+    assert list(data["q_names"])[:3] == ["base_x", "base_z", "base_pitch"]
+    header = (out / "kinematics.mot").read_text().split("endheader")[0]
+    assert "inDegrees=yes" in header and f"nRows={len(data['t'])}" in header
+
+
+def test_the_replay_loads_offline_in_a_real_browser(study):
+    out, _ = study
+    report = check_html_in_browser(out / "replay.html")
+    assert report["rendered"], report
+    assert report["console_errors"] == [], report["console_errors"]
+    assert report["page_requests"] == [], report["page_requests"]
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [(["--vx", "fast"], "invalid float value"), (["--bogus"], "unrecognized arguments"),
+     (["--rotations", "nan"], "must be finite"), (["--rotations", "-1"], "must be positive")],
+)  # fmt: skip
+def test_command_line_errors(argv, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code != 0
+    assert message in capsys.readouterr().err
+
+
+def test_the_script_runs_as_a_command():
+    done = subprocess.run(
+        [sys.executable, "systems/somersault.py", "--bogus"], capture_output=True, text=True
+    )
+    assert done.returncode == 2 and "unrecognized arguments" in done.stderr
