@@ -11,6 +11,7 @@ Run: python benchmarks/bench_somersault.py
 
 from __future__ import annotations
 
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -23,7 +24,9 @@ from pydrake.trajectories import PiecewisePolynomial
 from drakesynth.flight import FlightConfig
 from drakesynth.plant import make_plant
 from drakesynth.results import read_results
-from systems.somersault import run
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the systems/ scripts
+from systems.somersault import run  # noqa: E402
 
 
 def bare_flight(record, config: FlightConfig) -> float:
