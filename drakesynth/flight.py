@@ -138,6 +138,7 @@ class FlightRun:
     samples_residual: np.ndarray
     wall_time: float
     steps: int
+    solve_info: list = field(default_factory=list)  # (rank, rows, compatible) per sample
 
 
 def pelvis_angle(q, plant, instance) -> np.ndarray:
@@ -233,7 +234,7 @@ def simulate_flight(
         return EventStatus.DidNothing()
 
     flight.simulator.set_monitor(monitor)
-    results = {"vdot": [], "tau": [], "power": [], "res": []}
+    results = {"vdot": [], "tau": [], "power": [], "res": [], "solve": []}
 
     def sample_outputs():
         res = flight.synth.GetOutputPort("result").Eval(
@@ -251,6 +252,7 @@ def simulate_flight(
             .copy()
         )
         results["res"].append(float(np.max(np.abs(res.position_residual), initial=0.0)))
+        results["solve"].append((res.rank, res.num_rows, res.compatible))
 
     p0 = plant.CalcCenterOfMassPositionInWorld(pc)
     vcm0 = plant.CalcCenterOfMassTranslationalVelocityInWorld(pc)
@@ -328,8 +330,9 @@ def simulate_flight(
         samples_tau=np.array(results["tau"]) if record else np.zeros((n, 0)),
         samples_power=np.array(results["power"]) if record else np.zeros((n, 0)),
         samples_residual=np.array(results["res"]) if record else np.zeros(n),
+        solve_info=results["solve"],
         wall_time=wall,
-        steps=flight.simulator.get_integrator().get_num_steps_taken(),
+        steps=steps + flight.simulator.get_integrator().get_num_steps_taken(),
     )
 
 

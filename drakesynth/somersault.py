@@ -133,8 +133,18 @@ def summarize(record, support, flight, t_open, trials, setup, timings) -> dict:
                 -(shares * np.log(shares + 1e-300)).sum() / np.log(len(shares))
             ),
         },
-        "largest_program_residual": float(record.residual_max.max()),
-        "switched_off": support.summary.get("switched_off", []),
+        "largest_program_residual": {
+            "support_rad": float(record.residual_max[~fl].max()),
+            "flight_rad": float(record.residual_max[fl].max()),
+        },
+        "gauss_solve_flight": {
+            "min_rank": int(min(r for r, _, _ in flight.solve_info)),
+            "rows": int(max(n for _, n, _ in flight.solve_info)),
+            "always_compatible": bool(all(c for _, _, c in flight.solve_info)),
+        },
+        # The nominal study runs without the switch-off driver (drakesynth.switchoff); the Gauss
+        # solve's rank and compatibility are checked at every flight sample instead.
+        "switched_off": [],
         "plausibility": {"torques": flags, "mass_kg": float(mass)},
         "support": support.summary,
         "wall_time_s": timings,
