@@ -342,7 +342,11 @@ def solve_opening_time(x0, t0, config: FlightConfig, progress=None) -> tuple[flo
 
     checkpoints = []  # (t, x) of the first run: every later run resumes before its opening
 
+    seen = {}
+
     def miss(t_open):
+        if t_open in seen:  # Brent's method asks for its bracket's ends again
+            return seen[t_open]
         resume = max((c for c in checkpoints if c[0] <= t_open), default=None, key=lambda c: c[0])
         run = simulate_flight(x0, t0, t_open, config, resume=resume)
         if not checkpoints:
@@ -352,7 +356,8 @@ def solve_opening_time(x0, t0, config: FlightConfig, progress=None) -> tuple[flo
             progress(
                 f"  opening at {t_open - t0:.4f} s after take-off -> {run.rotations:.4f} rotations"
             )
-        return run.rotations - config.rotations
+        seen[t_open] = run.rotations - config.rotations
+        return seen[t_open]
 
     earliest = t0 + config.tuck_duration + 1e-3
     # The latest sensible opening completes half the opening span before a ballistic landing;

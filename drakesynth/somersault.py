@@ -110,6 +110,9 @@ def summarize(record, support, flight, t_open, trials, setup, timings) -> dict:
     return {
         "rotations": float(flight.rotations),
         "pelvis_angle_change_rad": float(phi[-1] - phi[0]),
+        # backward lean of the pelvis from upright at take-off and at landing (0 = upright)
+        "pelvis_pitch_takeoff_deg": float(math.degrees(math.remainder(phi[0], 2 * math.pi))),
+        "pelvis_pitch_landing_deg": float(math.degrees(math.remainder(phi[-1], 2 * math.pi))),
         "opening_time_after_takeoff_s": float(t_open - t_fl[0]),
         "opening_search": [[float(a - t_fl[0]), float(r)] for a, r, _ in trials],
         "flight_time_s": flight_time,

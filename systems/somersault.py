@@ -60,7 +60,9 @@ def run(
 def report(summary: dict) -> str:
     """The plausibility report, as printed."""
     lines = [
-        f"rotations {summary['rotations']:.3f}; flight {summary['flight_time_s']:.3f} s "
+        f"rotations {summary['rotations']:.3f} (pelvis "
+        f"{summary['pelvis_pitch_landing_deg']:.0f} deg from upright at landing); "
+        f"flight {summary['flight_time_s']:.3f} s "
         f"(parabola {summary['flight_time_parabola_s']:.3f} s, "
         f"error {100 * summary['flight_time_error_rel']:.2f} %)",
         f"take-off CoM velocity (x, z) = ({summary['takeoff_com_velocity_m_s'][0]:.2f}, "
