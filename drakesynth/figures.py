@@ -211,8 +211,9 @@ def fig_joint_power(record):
     return _joint_series(record, record.power, TORQUE_JOINTS, "W", "Joint power (tau * rate)")
 
 
-def make_figures(out_dir, record: MotionRecord, plant=None, context=None) -> list[Path]:
-    """Saves fig3..fig10 as PNG and PDF in ``out_dir`` (created); returns the paths."""
+def make_figures(out_dir, record: MotionRecord, plant=None, context=None, names=None) -> list[Path]:
+    """Saves fig3..fig10 (or the ``names`` among them) as PNG and PDF in ``out_dir`` (created);
+    returns the paths."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     makers = {
@@ -225,8 +226,13 @@ def make_figures(out_dir, record: MotionRecord, plant=None, context=None) -> lis
         "fig9_joint_torques": fig_joint_torques,
         "fig10_joint_power": fig_joint_power,
     }
+    unknown = set(names or ()) - set(makers)
+    if unknown:
+        raise ValueError(f"unknown figures {sorted(unknown)}; choose from {sorted(makers)}")
     paths = []
     for name, make in makers.items():
+        if names is not None and name not in names:
+            continue
         fig = make(record)
         try:
             fig.tight_layout()

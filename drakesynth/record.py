@@ -87,6 +87,19 @@ class MotionRecord:
             if not np.isfinite(force).all():
                 raise ValueError(f"contact force at {point!r} holds NaN or inf")
 
+    def select(self, mask) -> MotionRecord:
+        """The samples where ``mask`` (N,) is true."""
+        mask = np.asarray(mask, bool)
+        return MotionRecord(
+            t=self.t[mask], phase=self.phase[mask], q=self.q[mask], v=self.v[mask],
+            vdot=self.vdot[mask], tau=self.tau[mask], power=self.power[mask],
+            p_WCcm=self.p_WCcm[mask], v_WCcm=self.v_WCcm[mask], H_back=self.H_back[mask],
+            q_names=self.q_names, tau_names=self.tau_names,
+            contact_force={p: f[mask] for p, f in self.contact_force.items()},
+            p_WContact={p: x[mask] for p, x in self.p_WContact.items()},
+            residual_max=self.residual_max[mask],
+        )  # fmt: skip
+
     @staticmethod
     def concatenate(records: list[MotionRecord]) -> MotionRecord:
         """Joins phases in time order (a sample shared at a hand-over is kept once)."""

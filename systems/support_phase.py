@@ -3,8 +3,8 @@ take-off (METHOD.md section 5; the paper's Figs. 3, 4, 5, 7 and 8).
 
     python systems/support_phase.py --out results/support
 runs the default push-off (drakesynth.support.PushOffConfig), prints the summary and writes
-support_foot_points, support_forces, support_displacements, support_momentum and
-support_com_velocity (.png and .pdf). ``--continuous`` uses the continuous plant (slow),
+fig3_contact_paths, fig4_contact_forces, fig5_contact_displacement, fig7_angular_momentum and
+fig8_com_velocity (.png and .pdf). ``--continuous`` uses the continuous plant (slow),
 ``--reaction`` runs the prescribed-reaction rebound jump (eq. 12) instead.
 """
 
@@ -17,10 +17,9 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from drakesynth.plant import CONTACT_POINTS  # noqa: E402
+from drakesynth.figures import make_figures  # noqa: E402
 from drakesynth.support import (  # noqa: E402
     PlantMode,
     PushOffConfig,
@@ -30,9 +29,6 @@ from drakesynth.support import (  # noqa: E402
     run_prescribed_reaction,
     run_push_off,
 )
-
-LABELS = {"heel": "1 heel", "metatarsal_medial": "2 metatarsus (medial)",
-          "metatarsal_lateral": "2 metatarsus (lateral)", "toe": "3 toe"}  # fmt: skip
 
 
 def build_diagram(config: PushOffConfig | None = None, meshcat=None):
@@ -52,54 +48,16 @@ def run(config: PushOffConfig | None = None, out: Path | None = None, meshcat=No
     return result
 
 
-def _save(fig, out: Path, name: str) -> None:
-    fig.tight_layout()
-    for ext in ("png", "pdf"):
-        fig.savefig(out / f"{name}.{ext}", dpi=150)
-    plt.close(fig)
+#: The paper's support-phase figures: 3 foot points, 4 contact forces, 5 vertical
+#: displacements, 7 central angular momentum, 8 CoM velocity.
+SUPPORT_FIGURES = ("fig3_contact_paths", "fig4_contact_forces", "fig5_contact_displacement",
+                   "fig7_angular_momentum", "fig8_com_velocity")  # fmt: skip
 
 
-def write_figures(result, out: Path) -> None:
+def write_figures(result, out: Path) -> list[Path]:
     """Figs. 3, 4, 5, 7, 8 of the paper for a SupportResult (support samples only)."""
-    out.mkdir(parents=True, exist_ok=True)
-    rec, t_off = result.record, result.takeoff_time
-    keep = rec.t <= t_off + 1e-12
-    t = rec.t[keep] * 1e3
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for n in CONTACT_POINTS:
-        p = rec.p_WContact[n][keep]
-        ax.plot(p[:, 0] * 100, p[:, 2] * 100, label=LABELS[n])
-        ax.plot(p[0, 0] * 100, p[0, 2] * 100, "k.")
-    ax.axhline(0.0, color="0.5", lw=0.8)
-    ax.set(xlabel="x [cm]", ylabel="z [cm]", title="Foot points during support (Fig. 3)")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.legend(fontsize=8)
-    _save(fig, out, "support_foot_points")
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for n in CONTACT_POINTS:
-        (line,) = ax.plot(t, rec.contact_force[n][keep, 2], label=f"{LABELS[n]}, vertical")
-        ax.plot(t, rec.contact_force[n][keep, 0], "--", color=line.get_color(), lw=0.8)
-    ax.set(xlabel="t [ms]", ylabel="force [N]", title="Contact forces (Fig. 4; dashed: horizontal)")
-    ax.legend(fontsize=8)
-    _save(fig, out, "support_forces")
-    fig, ax = plt.subplots(figsize=(6, 4))
-    for n in CONTACT_POINTS:
-        ax.plot(t, rec.p_WContact[n][keep, 2] * 100, label=LABELS[n])
-    ax.set(xlabel="t [ms]", ylabel="z [cm]", title="Vertical displacement of the points (Fig. 5)")
-    ax.legend(fontsize=8)
-    _save(fig, out, "support_displacements")
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(t, rec.H_back[keep])
-    ax.set(
-        xlabel="t [ms]", ylabel="H [kg m²/s]", title="Central angular momentum, backward + (Fig. 7)"
-    )  # noqa: E501
-    _save(fig, out, "support_momentum")
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ax.plot(t, rec.v_WCcm[keep, 0], label="1 horizontal")
-    ax.plot(t, rec.v_WCcm[keep, 2], label="2 vertical")
-    ax.set(xlabel="t [ms]", ylabel="v [m/s]", title="Centre-of-mass velocity (Fig. 8)")
-    ax.legend()
-    _save(fig, out, "support_com_velocity")
+    record = result.record.select(result.record.t <= result.takeoff_time + 1e-12)
+    return make_figures(out, record, names=SUPPORT_FIGURES)
 
 
 def _printable(value):

@@ -1,0 +1,34 @@
+"""Smoke tests of the diagram scripts in systems/ as a user runs them (short horizons)."""
+
+import numpy as np
+import pytest
+
+from systems import flight, model_figure, support_phase
+
+
+def test_model_figure_script(tmp_path, capsys):
+    model_figure.main(["--out", str(tmp_path)])
+    assert (tmp_path / "kinematic_scheme.png").stat().st_size > 10_000
+    assert (tmp_path / "kinematic_scheme.pdf").is_file()
+    assert "I_yy_tuck" in capsys.readouterr().out
+
+
+def test_support_phase_script_writes_the_papers_support_figures(tmp_path):
+    support_phase.main(["--out", str(tmp_path)])
+    for name in support_phase.SUPPORT_FIGURES:
+        assert (tmp_path / f"{name}.png").stat().st_size > 5_000, name
+
+
+def test_flight_script_writes_its_diagnostics(tmp_path, capsys):
+    flight.main(["--vz", "6", "--H", "85", "--out", str(tmp_path)])
+    data = np.load(tmp_path / "flight.npz")
+    assert data["x"].shape[1] == 32 and np.isfinite(data["tau"]).all()
+    assert (
+        "rotations 4.0" in capsys.readouterr().out
+        or abs(float(np.ptp(data["H_back"])) / data["H_back"][0]) < 1e-8
+    )
+
+
+def test_flight_script_rejects_a_downward_take_off(tmp_path):
+    with pytest.raises(SystemExit):
+        flight.main(["--vz", "-1", "--out", str(tmp_path)])
