@@ -1,5 +1,7 @@
 """Smoke tests of the diagram scripts in systems/ as a user runs them (short horizons)."""
 
+import re
+
 import numpy as np
 import pytest
 
@@ -23,10 +25,9 @@ def test_flight_script_writes_its_diagnostics(tmp_path, capsys):
     flight.main(["--vz", "6", "--H", "85", "--out", str(tmp_path)])
     data = np.load(tmp_path / "flight.npz")
     assert data["x"].shape[1] == 32 and np.isfinite(data["tau"]).all()
-    assert (
-        "rotations 4.0" in capsys.readouterr().out
-        or abs(float(np.ptp(data["H_back"])) / data["H_back"][0]) < 1e-8
-    )
+    rotations = float(re.search(r"rotations ([0-9.]+)", capsys.readouterr().out).group(1))
+    assert rotations == pytest.approx(4.0, abs=0.05)
+    assert np.ptp(data["H_back"]) <= 1e-8 * data["H_back"][0]
 
 
 def test_flight_script_rejects_a_downward_take_off(tmp_path):
