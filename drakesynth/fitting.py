@@ -13,7 +13,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from drakesynth.programs import QuarticSpan, ReactionLaw, _skew_shape
+from drakesynth.programs import QuarticSpan
+from drakesynth.reaction_laws import ReactionLaw, _skew_shape
 
 _ALPHA_BOUNDS = (0.05, 50.0)
 

@@ -61,7 +61,8 @@ from drakesynth.plant import (
     make_plant,
     set_posture,
 )
-from drakesynth.programs import ConstantProgram, ReactionLaw, chain_spans, reaction_z
+from drakesynth.programs import ConstantProgram, chain_spans
+from drakesynth.reaction_laws import ReactionLaw, reaction_z
 from drakesynth.record import MotionRecord
 from drakesynth.synthesis import MotionSynthesizer, connect_synthesizer
 from drakesynth.viscoelastic import ViscoElasticJoints, ViscoElasticParams, rest_angle

@@ -17,7 +17,7 @@ from drakesynth.contact import (
 )
 from drakesynth.model_sdf import CONTACT_RADII
 from drakesynth.plant import ARCH_JOINTS, CONTACT_POINTS, HINGES, contact_frames
-from drakesynth.programs import local_maxima
+from drakesynth.reaction_laws import local_maxima
 from drakesynth.support import (
     ARCH_PARAMS,
     PushOffConfig,
