@@ -16,6 +16,8 @@ from drakesynth.plant import CONTACT_POINTS
 
 #: Codes of the phases in ``MotionRecord.phase``.
 PHASES = ("support", "flight")
+#: The numeric (N, ...) series of a MotionRecord besides ``t`` and ``phase``.
+SERIES = ("q", "v", "vdot", "tau", "power", "p_WCcm", "v_WCcm", "H_back", "residual_max")
 #: Drake names the planar base coordinates in its own frame (x, y, qz); in the world they are
 #: x, z and the backward pitch.
 BASE_NAMES = {"base_x": "base_x", "base_y": "base_z", "base_qz": "base_pitch"}
@@ -69,18 +71,7 @@ class MotionRecord:
     def check_finite(self) -> None:
         """Raises ValueError naming the first series holding NaN or inf (positions of contact
         points are allowed to be NaN only where the point is unknown)."""
-        for name in (
-            "t",
-            "q",
-            "v",
-            "vdot",
-            "tau",
-            "power",
-            "p_WCcm",
-            "v_WCcm",
-            "H_back",
-            "residual_max",
-        ):
+        for name in ("t",) + SERIES:
             if not np.isfinite(getattr(self, name)).all():
                 raise ValueError(f"motion record series {name!r} holds NaN or inf")
         for point, force in self.contact_force.items():

@@ -34,10 +34,10 @@ from pathlib import Path
 import numpy as np
 
 from drakesynth.plant import CONTACT_POINTS
-from drakesynth.record import PHASES, MotionRecord
+from drakesynth.record import PHASES, SERIES, MotionRecord
 
 _AXES = ("x", "y", "z")
-_SERIES = ("q", "v", "vdot", "tau", "power", "p_WCcm", "v_WCcm", "H_back", "residual_max")
+_SERIES = SERIES
 
 
 def coordinate_unit(name: str) -> str:

@@ -23,7 +23,7 @@ from drakesynth.plant import (
     make_plant,
     set_posture,
 )
-from drakesynth.record import PHASES, MotionRecord, kinematic_series
+from drakesynth.record import PHASES, SERIES, MotionRecord, kinematic_series
 from drakesynth.results import coordinate_unit, read_csv, read_results, write_results
 
 G = 9.81
@@ -211,19 +211,7 @@ def test_csv_and_npz_agree(written):
     out, _ = written
     a, _ = read_results(out, source="npz")
     b, _ = read_results(out, source="csv")
-    for name in (
-        "t",
-        "phase",
-        "q",
-        "v",
-        "vdot",
-        "tau",
-        "power",
-        "p_WCcm",
-        "v_WCcm",
-        "H_back",
-        "residual_max",
-    ):
+    for name in ("t", "phase") + SERIES:
         assert np.array_equal(getattr(a, name), getattr(b, name)), name  # 17 digits: exact
     for p in CONTACT_POINTS:
         assert np.array_equal(a.contact_force[p], b.contact_force[p])
