@@ -17,8 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import MeshcatVisualizer
-from pydrake.multibody.tree import JacobianWrtVariable
-from pydrake.systems.analysis import Simulator
+from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import EventStatus
 from scipy.optimize import brentq
 
@@ -31,6 +30,7 @@ from drakesynth.plant import (
     hinge_velocity_indices,
     lowest_contact_height,
     make_plant,
+    set_base_velocity_for,
 )
 from drakesynth.programs import chain_spans
 from drakesynth.synthesis import MotionSynthesizer, StabilizationConfig, connect_synthesizer
@@ -183,12 +183,8 @@ class _Flight:
         self.context.SetTime(t0)
         self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
         plant.SetPositionsAndVelocities(self.plant_context, x0)
-        integrator = self.simulator.get_mutable_integrator()
-        from pydrake.systems.analysis import ResetIntegratorFromFlags
-
-        ResetIntegratorFromFlags(self.simulator, config.integrator, 0.01)
-        self.simulator.get_mutable_integrator().set_target_accuracy(config.accuracy)
-        del integrator
+        integrator = ResetIntegratorFromFlags(self.simulator, config.integrator, 0.01)
+        integrator.set_target_accuracy(config.accuracy)
         self.simulator.Initialize()
 
 
@@ -206,7 +202,8 @@ def simulate_flight(
     plant, pc = flight.setup.plant, flight.plant_context
     instance = flight.setup.human
     start = time.perf_counter()
-    v_z = plant.CalcCenterOfMassTranslationalVelocityInWorld(pc)[2]
+    human = [instance]  # the human only: with meshcat the plant also holds the platform
+    v_z = plant.CalcCenterOfMassTranslationalVelocityInWorld(pc, human)[2]
     if v_z <= 0:
         raise ValueError(f"take-off vertical CoM velocity {v_z:.3f} m/s is not upward: no flight")
     t_apex = t0 + v_z / 9.81
@@ -254,9 +251,9 @@ def simulate_flight(
         results["res"].append(float(np.max(np.abs(res.position_residual), initial=0.0)))
         results["solve"].append((res.rank, res.num_rows, res.compatible))
 
-    p0 = plant.CalcCenterOfMassPositionInWorld(pc)
-    vcm0 = plant.CalcCenterOfMassTranslationalVelocityInWorld(pc)
-    H0 = plant.CalcSpatialMomentumInWorldAboutPoint(pc, p0).rotational()[1]
+    p0 = plant.CalcCenterOfMassPositionInWorld(pc, human)
+    vcm0 = plant.CalcCenterOfMassTranslationalVelocityInWorld(pc, human)
+    H0 = plant.CalcSpatialMomentumInWorldAboutPoint(pc, human, p0).rotational()[1]
     base = plant.GetJointByName("base", instance)
 
     def project():
@@ -265,27 +262,12 @@ def simulate_flight(
         dt = flight.context.get_time() - t0
         g = np.array([0.0, 0.0, -9.81])
         q = plant.GetPositions(pc)
-        p = plant.CalcCenterOfMassPositionInWorld(pc)
+        p = plant.CalcCenterOfMassPositionInWorld(pc, human)
         q[base.position_start() : base.position_start() + 2] += (
             p0 + vcm0 * dt + 0.5 * g * dt**2 - p
         )[[0, 2]]
         plant.SetPositions(pc, q)
-        p = plant.CalcCenterOfMassPositionInWorld(pc)
-        J = plant.CalcJacobianCenterOfMassTranslationalVelocity(
-            pc, JacobianWrtVariable.kV, plant.world_frame(), plant.world_frame()
-        )
-        vcm = J @ plant.GetVelocities(pc)
-        H = plant.CalcSpatialMomentumInWorldAboutPoint(pc, p).rotational()[1]
-        cols = slice(base.velocity_start(), base.velocity_start() + 3)
-        A = np.zeros((3, 3))
-        A[:2] = J[[0, 2], cols]
-        for k in range(3):
-            e = np.zeros(plant.num_velocities())
-            e[base.velocity_start() + k] = 1.0
-            A[2, k] = _momentum_y(plant, pc, p, e)
-        v = plant.GetVelocities(pc)
-        v[cols] += np.linalg.solve(A, np.r_[(vcm0 + g * dt - vcm)[[0, 2]], H0 - H])
-        plant.SetVelocities(pc, v)
+        set_base_velocity_for(plant, pc, instance, (vcm0 + g * dt)[[0, 2]], -H0)
 
     sample()
     if record:
@@ -392,29 +374,11 @@ def solve_opening_time(x0, t0, config: FlightConfig, progress=None) -> tuple[flo
     return t_open, trials
 
 
-def _momentum_y(plant, context, p_WCcm, v) -> float:
-    """y-component of the central angular momentum for velocities ``v`` (linear in v)."""
-    saved = plant.GetVelocities(context).copy()
-    plant.SetVelocities(context, v)
-    h = plant.CalcSpatialMomentumInWorldAboutPoint(context, p_WCcm).rotational()[1]
-    plant.SetVelocities(context, saved)
-    return h
-
-
 def rigid_takeoff_state(plant, instance, q, v_com_xz, H_back) -> np.ndarray:
     """A take-off state with posture ``q``, hinges at rest and the base velocity that gives the CoM
     velocity ``v_com_xz`` [m/s] and central angular momentum ``H_back`` [kg m^2/s] (backward +)."""
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, q)
-    base = plant.GetJointByName("base", instance).velocity_start()
-    A = np.zeros((3, 3))
-    for k in range(3):
-        v = np.zeros(plant.num_velocities())
-        v[base + k] = 1.0
-        plant.SetVelocities(context, v)
-        p = plant.CalcCenterOfMassPositionInWorld(context)
-        A[:2, k] = plant.CalcCenterOfMassTranslationalVelocityInWorld(context)[[0, 2]]
-        A[2, k] = -plant.CalcSpatialMomentumInWorldAboutPoint(context, p).rotational()[1]
-    v = np.zeros(plant.num_velocities())
-    v[base : base + 3] = np.linalg.solve(A, [v_com_xz[0], v_com_xz[1], H_back])
-    return np.concatenate([q, v])
+    plant.SetVelocities(context, np.zeros(plant.num_velocities()))
+    set_base_velocity_for(plant, context, instance, v_com_xz, H_back)
+    return plant.GetPositionsAndVelocities(context)

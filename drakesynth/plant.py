@@ -119,6 +119,7 @@ def make_plant(
     discrete_contact_approximation: str = "lagged",
     stiction_tolerance: float = 1e-3,
     file_name=None,
+    before_finalize=None,
 ) -> HumanSetup:
     """Builder, plant (finalized) and scene graph with the human and optionally the platform.
 
@@ -137,6 +138,8 @@ def make_plant(
     plant, scene_graph = AddMultibodyPlant(config, builder)
     human = add_human(plant, file_name=file_name)
     platform_instance = add_platform(plant) if platform else None
+    if before_finalize is not None:  # e.g. actuator PD gains, which Finalize freezes
+        before_finalize(plant, human)
     plant.Finalize()
     return HumanSetup(builder, plant, scene_graph, human, platform_instance)
 
@@ -194,3 +197,29 @@ def contact_point_positions(plant, context, instance=None) -> dict:
 def lowest_contact_height(plant, context, instance=None) -> float:
     """Lowest world z of the four foot contact points [m]."""
     return min(p[2] for p in contact_point_positions(plant, context, instance).values())
+
+
+def set_base_velocity_for(plant, context, instance, v_com_xz, H_back) -> None:
+    """Sets the base velocities (x, z, pitch rate) so that, with the hinge rates already in
+    ``context``, the human's CoM velocity is ``v_com_xz`` [m/s] and its central angular momentum
+    ``H_back`` [kg m^2/s, backward +].  Both are linear in v, so one 3 x 3 solve does it."""
+    instances = [instance]
+    base = base_velocity_indices(plant, instance)
+    v = plant.GetVelocities(context).copy()
+
+    def targets(velocities):
+        plant.SetVelocities(context, velocities)
+        p = plant.CalcCenterOfMassPositionInWorld(context, instances)
+        vcm = plant.CalcCenterOfMassTranslationalVelocityInWorld(context, instances)
+        h = plant.CalcSpatialMomentumInWorldAboutPoint(context, instances, p).rotational()[1]
+        return np.array([vcm[0], vcm[2], -h])
+
+    v[base] = 0.0
+    offset = targets(v)
+    A = np.zeros((3, 3))
+    for k, i in enumerate(base):
+        e = np.zeros_like(v)
+        e[i] = 1.0
+        A[:, k] = targets(e)
+    v[base] = np.linalg.solve(A, np.array([v_com_xz[0], v_com_xz[1], H_back]) - offset)
+    plant.SetVelocities(context, v)

@@ -102,7 +102,7 @@ def summarize(record, support, flight, t_open, trials, setup, timings) -> dict:
     flags = {
         joint: {
             "peak_model_Nm": peaks[joint],
-            "published_two_sides_Nm": 2 * limit if joint != "shoulder" else 2 * limit,
+            "published_two_sides_Nm": 2 * limit,
             "exceeded": peaks[joint] > 2 * limit,
         }
         for joint, limit in PUBLISHED_MAXIMA.items()

@@ -37,10 +37,9 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import JacobianWrtVariable, PdControllerGains
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.framework import LeafSystem
 from pydrake.systems.primitives import Adder
 
 from drakesynth.constraints import ComTheorem, CoordinateProgram, PointPosition
@@ -52,13 +51,12 @@ from drakesynth.plant import (
     HINGES,
     MUSCLE_JOINTS,
     HumanSetup,
-    add_human,
-    add_platform,
     base_velocity_indices,
     contact_frames,
     contact_point_positions,
     lowest_contact_height,
     make_plant,
+    set_base_velocity_for,
     set_posture,
 )
 from drakesynth.programs import ConstantProgram, chain_spans
@@ -220,18 +218,9 @@ def build_support(programs, mode: PlantMode, platform=True, pd_joints=MUSCLE_JOI
     ``programs``: constraint objects for the synthesizer (CoordinatePrograms, ComTheorem ...).
     ``pd_joints``: muscular hinges given the discrete plant's implicit PD (their programs must
     be CoordinatePrograms); ignored in continuous mode."""
-    builder = DiagramBuilder()
-    config = MultibodyPlantConfig(
-        time_step=mode.time_step,
-        contact_model="hydroelastic_with_fallback",
-        discrete_contact_approximation="lagged" if mode.time_step else "",
-        stiction_tolerance=1e-3,
-    )  # as drakesynth.plant.make_plant, but the PD gains must be set before Finalize
-    plant, scene_graph = AddMultibodyPlant(config, builder)
-    human = add_human(plant)
-    platform_instance = add_platform(plant) if platform else None
     discrete = mode.time_step > 0
-    if discrete:
+
+    def pd_gains(plant, human):
         for name in ARCH_JOINTS:
             _, k, beta = arch_linearisation(ARCH_PARAMS[name])
             plant.GetJointActuatorByName(name, human).set_controller_gains(
@@ -240,8 +229,11 @@ def build_support(programs, mode: PlantMode, platform=True, pd_joints=MUSCLE_JOI
         for name in pd_joints:
             gains = PdControllerGains(p=mode.pd_stiffness, d=mode.pd_damping)
             plant.GetJointActuatorByName(name, human).set_controller_gains(gains)
-    plant.Finalize()
-    setup = HumanSetup(builder, plant, scene_graph, human, platform_instance)
+
+    setup = make_plant(
+        time_step=mode.time_step, platform=platform, before_finalize=pd_gains if discrete else None
+    )
+    builder, plant, scene_graph, human = setup.builder, setup.plant, setup.scene_graph, setup.human
     u2 = builder.AddSystem(ViscoElasticJoints(plant, ARCH_PARAMS, human))
     synth = builder.AddSystem(
         MotionSynthesizer(
@@ -300,24 +292,8 @@ def set_touchdown(plant, context, instance, posture, rates, v_cm, H_back, foot_p
     v = np.zeros(plant.num_velocities())
     for name, rate in rates.items():
         v[plant.GetJointByName(name, instance).velocity_start()] = rate
-    ix, iz, ith = base_velocity_indices(plant, instance)
-
-    def momentum(v):
-        plant.SetVelocities(context, v)
-        p = plant.CalcCenterOfMassPositionInWorld(context, [instance])
-        h = plant.CalcSpatialMomentumInWorldAboutPoint(context, [instance], p)
-        return -h.rotational()[1], plant.CalcCenterOfMassTranslationalVelocityInWorld(
-            context, [instance]
-        )
-
-    h0, _ = momentum(v)
-    e = np.zeros_like(v)
-    e[ith] = 1.0
-    v[ith] = (H_back - h0) / (momentum(v + e)[0] - h0)
-    _, vcm = momentum(v)
-    v[ix] += v_cm[0] - vcm[0]
-    v[iz] += v_cm[1] - vcm[2]
     plant.SetVelocities(context, v)
+    set_base_velocity_for(plant, context, instance, v_cm, H_back)
     return plant.GetPositionsAndVelocities(context)
 
 
