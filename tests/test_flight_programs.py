@@ -6,11 +6,15 @@ import numpy as np
 import pytest
 
 from drakesynth.engine.hermite_programs import HermiteProgram
+from drakesynth.model.plant import make_plant
+from drakesynth.outputs.record import position_names
 from drakesynth.studies.flight_programs import (
     SHOWCASE_FILE,
+    TAKEOFF_TOL,
     matching_programs,
     programs_from_knots,
     read_programs,
+    takeoff_offset,
     write_programs,
 )
 
@@ -38,9 +42,40 @@ def test_programs_are_used_only_for_their_take_off_and_rotations(tmp_path):
     progs, x0 = programs()
     path = write_programs(tmp_path / "f.json", progs, x0, {"rotations": 4.0})
     assert set(matching_programs(x0, 4.0, path)) == {"knee", "hip"}
-    assert matching_programs(x0 + 1e-3, 4.0, path) is None  # another take-off
+    assert matching_programs(x0 + 0.05, 4.0, path) is None  # another take-off
     assert matching_programs(x0, 3.0, path) is None  # another goal
     assert matching_programs(x0, 4.0, tmp_path / "missing.json") is None
+
+
+def test_a_take_off_within_the_integration_error_flies_the_programs_from_its_own_state(tmp_path):
+    """Another machine's take-off differs by the support phase's integration error: within
+    TAKEOFF_TOL the programs fly, each hinge's first knot moved onto that take-off's angle
+    and rate, the rest of the program unchanged; the foot arch is not compared."""
+    progs, x0 = programs()
+    path = write_programs(tmp_path / "f.json", progs, x0, {"rotations": 4.0})
+    knee_q, knee_v = _index("knee")
+    x = x0.copy()
+    x[knee_q] += 0.009  # rad: within 0.01
+    x[knee_v] -= 0.19  # rad/s: within 0.2
+    x[_index("talonavicular")[1]] += 5.0  # the arch's rate: not compared
+    moved = matching_programs(x, 4.0, path)
+    assert moved["knee"](0.0) == pytest.approx((x[knee_q], x[knee_v], -0.1))
+    assert moved["knee"](0.2) == pytest.approx(progs["knee"](0.2))  # the later knots kept
+    hip_q, hip_v = _index("hip")  # the synthetic take-off's own hip angle and rate
+    assert moved["hip"](0.0) == pytest.approx((x[hip_q], x[hip_v], -1.0))
+    assert takeoff_offset(x, x0) == pytest.approx((0.009, 0.19))
+    x[knee_q] += 0.002  # past TAKEOFF_TOL's 0.01 rad
+    assert matching_programs(x, 4.0, path) is None
+    x = x0.copy()
+    x[_index("base_pitch")[0]] -= 0.3  # the base is compared
+    assert matching_programs(x, 4.0, path) is None
+    assert TAKEOFF_TOL == (0.01, 0.2)
+
+
+def _index(name):
+    plant = make_plant(platform=False).plant
+    names = position_names(plant)
+    return names.index(name), plant.num_positions() + names.index(name)
 
 
 def test_other_files_are_refused(tmp_path):

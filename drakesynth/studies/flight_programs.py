@@ -17,6 +17,7 @@ torque scale solved is written, 2.5 x when it was made, in 12 min) by::
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 from pathlib import Path
@@ -113,19 +114,77 @@ def read_programs(path=SHOWCASE_FILE) -> tuple[dict, np.ndarray, dict]:
     return programs, np.asarray(data["takeoff_state"], dtype=float), data.get("info", {})
 
 
-def matching_programs(takeoff_state, rotations, path=SHOWCASE_FILE, tol=1e-6) -> dict | None:
-    """The file's programs when ``takeoff_state`` is the one they were found for (every
-    coordinate and rate within ``tol``) and they land ``rotations`` (to 0.05), else None
+#: How far a take-off may lie from the one a file's programs were found for and still fly
+#: them: (positions [m, rad], velocities [m/s, rad/s]), compared on the base and the muscular
+#: hinges (the foot arch is not programmed in flight). The support phase's take-off is
+#: reproduced only to its integration error on another machine: floating-point differences
+#: change the adaptive step sequence. Measured between two machines at the default accuracy:
+#: hinge angles 9.4e-4 rad, hinge rates 2.1e-2 rad/s, base 6.6e-4 rad and 3.2e-2 rad/s (the
+#: arch's rates 0.22 rad/s). A wrong take-off (another touchdown or push-off) is off by more
+#: than 0.1 rad and 1 rad/s.
+TAKEOFF_TOL = (0.01, 0.2)
+
+
+def takeoff_offset(takeoff_state, file_state) -> tuple[float, float]:
+    """The largest (position, velocity) difference between two 16-DoF take-off states on the
+    base and the muscular hinges."""
+    iq, iv = _compared_indices()
+    d = np.abs(np.asarray(takeoff_state, float) - np.asarray(file_state, float))
+    return float(d[iq].max()), float(d[iv].max())
+
+
+def matching_programs(takeoff_state, rotations, path=SHOWCASE_FILE, tol=TAKEOFF_TOL):
+    """The file's programs, started from ``takeoff_state`` (each hinge's first knot set to its
+    angle and rate there), when that take-off is the one they were found for (within ``tol`` =
+    (positions, velocities), see TAKEOFF_TOL) and they land ``rotations`` (to 0.05); else None
     (another take-off or goal needs its own)."""
     if not Path(path).is_file():
         return None
     programs, x, info = read_programs(path)
     x_to = np.asarray(takeoff_state, dtype=float)
-    if x.shape != x_to.shape or np.abs(x - x_to).max() > tol:
+    if x.shape != x_to.shape:
+        return None
+    dq, dv = takeoff_offset(x_to, x)
+    if dq > tol[0] or dv > tol[1]:
         return None
     if abs(float(info.get("rotations", np.nan)) - rotations) > 0.05:
         return None
-    return programs
+    return {n: started_from(p, *_hinge_state(x_to, n)) for n, p in programs.items()}
+
+
+def started_from(program: HermiteProgram, x0: float, xd0: float) -> HermiteProgram:
+    """``program`` with its first knot's value and rate replaced by ``x0``, ``xd0``."""
+    x, xd = program.x.copy(), program.xd.copy()
+    x[0], xd[0] = x0, xd0
+    return HermiteProgram(program.t, x, xd, program.xdd)
+
+
+@functools.cache
+def _layout() -> tuple[int, dict]:
+    from drakesynth.model.plant import make_plant
+
+    plant = make_plant(platform=False).plant
+    joints = [plant.get_joint(j) for j in plant.GetJointIndices()]
+    index = {j.name(): (j.position_start(), j.velocity_start())
+             for j in joints if j.num_positions() == 1}  # fmt: skip
+    return plant.num_positions(), index
+
+
+def _hinge_state(x, name) -> tuple[float, float]:
+    nq, index = _layout()
+    iq, iv = index[name]
+    return float(x[iq]), float(x[nq + iv])
+
+
+def _compared_indices():
+    from drakesynth.model.plant import ARCH_JOINTS
+
+    nq, index = _layout()
+    arch_q = {index[j][0] for j in ARCH_JOINTS}
+    arch_v = {nq + index[j][1] for j in ARCH_JOINTS}
+    iq = [i for i in range(nq) if i not in arch_q]
+    iv = [i for i in range(nq, 2 * nq) if i not in arch_v]
+    return iq, iv
 
 
 def synthesis_agreement(plants, sol, takeoff_state) -> dict:

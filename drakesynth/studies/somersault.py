@@ -23,8 +23,11 @@ from drakesynth.phases.flight import FlightConfig, pelvis_angle, simulate_flight
 from drakesynth.studies.flight_programs import (
     ARCH_RELAX,
     SHOWCASE_FILE,
+    TAKEOFF_TOL,
     matching_programs,
     read_grip,
+    read_programs,
+    takeoff_offset,
 )
 from drakesynth.studies.push_off_programs import SHOWCASE_PUSH_OFF, push_off_config
 from drakesynth.watch.sign_log import SignLog
@@ -110,6 +113,9 @@ def run_somersault(config: SomersaultConfig | None = None, progress=print, meshc
     )  # fmt: skip
     if programs is not None:
         summary["opening_time_after_takeoff_s"] = None
+        dq, dv = takeoff_offset(x_to, read_programs(config.flight_programs)[1])
+        summary["flight_programs_takeoff_offset"] = dict(position=dq, velocity=dv,
+                                                         tolerance=list(TAKEOFF_TOL))  # fmt: skip
     grip = np.linalg.norm(record.grip_force, axis=1)
     held = record.t[grip > 0]
     summary["grip"] = dict(
