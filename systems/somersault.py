@@ -21,6 +21,7 @@ from pathlib import Path
 from drakesynth.errors import StudyError, check_out_dir, exit_on_study_error
 from drakesynth.outputs.plausibility import report_lines
 from drakesynth.outputs.results import write_results
+from drakesynth.outputs.tumbling_ranges import tumbling_lines
 from drakesynth.phases.flight import FlightConfig
 from drakesynth.phases.support import PushOffConfig
 from drakesynth.studies.push_off_programs import push_off_config
@@ -87,6 +88,7 @@ def report(summary: dict) -> str:
     else:
         lines.append("grip: none (the tuck is held by the hinge torques alone)")
     lines += report_lines(summary["plausibility"])
+    lines += tumbling_lines(summary["tumbling_ranges"])
     lines += fired_lines(summary.get("monitor", {}).get("fired", []))
     switched = summary.get("switched_off") or []
     lines.append(

@@ -33,6 +33,12 @@ def test_four_rotations_and_the_flight_physics(study):
     # on the hand-set tuck); a wrong sign or factor in a force moves it by order 1.
     # unprojected, the integration error itself: 8.5e-6 measured at the default accuracy 1e-6
     # (1.6e-6 at 1e-7), the early flight's fast ankle most of it; a physics error is >= 1e-3
+    # the tumbling ranges are checked and what lies outside is flagged: the assumed touchdown
+    # arrives slower than a gymnast (-3.81 m/s) and the central momentum rises in contact
+    tumbling = summary["tumbling_ranges"]
+    assert not tumbling["checks"]["touchdown_v_x_m_s"]["within"]
+    assert not tumbling["checks"]["H_falls_in_contact"]["within"]
+    assert any(f.startswith("central momentum rises in contact") for f in tumbling["flags"])
     assert summary["H_rel_change_flight"] <= 2e-5
     # landing by witness, not interpolated: measured 2.9e-5 (25 us of 0.85 s) against the
     # parabola of the take-off state, the flight integrated at accuracy 1e-6

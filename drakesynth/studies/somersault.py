@@ -19,6 +19,7 @@ import numpy as np
 from drakesynth.model.plant import HINGES, make_plant
 from drakesynth.outputs.plausibility import plausibility_report
 from drakesynth.outputs.record import MotionRecord, flight_record
+from drakesynth.outputs.tumbling_ranges import tumbling_report
 from drakesynth.phases.flight import FlightConfig, pelvis_angle, simulate_flight, solve_opening_time
 from drakesynth.studies.flight_programs import (
     ARCH_RELAX,
@@ -197,6 +198,14 @@ def summarize(record, support, flight, t_open, trials, setup, timings) -> dict:
         "plausibility": plausibility_report(
             record.tau, record.power, record.tau_names, mass, q=record.q, q_names=record.q_names
         ),
+        "tumbling_ranges": tumbling_report(
+            support.summary["v_cm_touchdown"],
+            (v_to[0], v_to[2]),
+            float(record.H_back[record.phase_mask("support")][0]),
+            float(H[0]),
+            flight_time,
+            support.summary["peak_reaction_bw"],
+        ),  # fmt: skip
         "support": support.summary,
         "wall_time_s": timings,
     }
