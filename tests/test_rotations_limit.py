@@ -88,3 +88,16 @@ def test_the_reduced_study_writes_both_optimisations_whole(tmp_path):
         np.testing.assert_array_equal(x0, r["takeoff_state"])
         assert set(programs) and info["rotations"] == 4.0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["limit"]  # no temporary left
+
+
+def test_the_flight_stages_are_shown_one_line_each_without_the_solver_ticks():
+    from drakesynth.studies.rotations_limit import _stage_lines
+
+    lines = []
+    show = _stage_lines(lines.append, 3.0)
+    show("continuation: solving at 10 x the published maxima ...")
+    show("  ... 40 evaluations, 12 s")
+    assert lines == [
+        "  3 rotations, flight: continuation: solving at 10 x the published maxima ..."
+    ]
+    assert _stage_lines(None, 3.0) is None

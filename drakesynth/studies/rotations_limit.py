@@ -142,7 +142,8 @@ def rotations_limit(config: LimitConfig, out: Path | None = None, progress=print
         x0 = np.concatenate([record.q[-1], record.v[-1]])
         if progress:
             progress(f"{n:g} rotations: flight OCP from the synthesised take-off ...")
-        flight = flight_limit(x0, float(record.t[-1]), n, config, progress=None)
+        flight = flight_limit(x0, float(record.t[-1]), n, config,
+                              progress=_stage_lines(progress, n))  # fmt: skip
         ratios = [r for r in (push_row["peak_ratio"], flight["peak_ratio"]) if r is not None]
         least = max(ratios) if len(ratios) == 2 else None
         rows.append(dict(rotations=n, push_off=push_row, flight=flight, least_ratio=least,
@@ -154,6 +155,18 @@ def rotations_limit(config: LimitConfig, out: Path | None = None, progress=print
                 f"flight {flight['peak_ratio']} (lowest scale {flight['lowest_scale']})"
             )
     return rows
+
+
+def _stage_lines(progress, rotations):
+    """The flight OCP's progress, one line per continuation stage (its 2 s ticks left out)."""
+    if progress is None:
+        return None
+
+    def show(message: str) -> None:
+        if not message.lstrip().startswith("..."):
+            progress(f"  {rotations:g} rotations, flight: {message.strip()}")
+
+    return show
 
 
 def takeoff_targets(rotations) -> dict:
