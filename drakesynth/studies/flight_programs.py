@@ -120,8 +120,9 @@ def read_programs(path=SHOWCASE_FILE) -> tuple[dict, np.ndarray, dict]:
 #: reproduced only to its integration error on another machine: floating-point differences
 #: change the adaptive step sequence. Measured between two machines at the default accuracy:
 #: hinge angles 9.4e-4 rad, hinge rates 2.1e-2 rad/s, base 6.6e-4 rad and 3.2e-2 rad/s (the
-#: arch's rates 0.22 rad/s). A wrong take-off (another touchdown or push-off) is off by more
-#: than 0.1 rad and 1 rad/s.
+#: arch's rates 0.22 rad/s). Other touchdowns, measured: v_x 0.09 m/s faster -> (0.009 rad,
+#: 0.24 rad/s), the contact 2 ms longer -> (0.006, 0.21): refused; H_back 1 kg m^2/s more ->
+#: (0.0025, 0.10): flown from its own take-off (its rotations as the run reports them).
 TAKEOFF_TOL = (0.01, 0.2)
 
 
