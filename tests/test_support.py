@@ -156,6 +156,8 @@ def test_admissibility_reports_tension_and_cone_excess():
     report = admissibility(SimpleNamespace(contact_force=forces), mu=1.0)
     assert report["heel"] == {"min_normal_n": 4.0, "max_cone_excess_n": pytest.approx(1.0)}
     assert report["toe"]["min_normal_n"] == -2.0
+    held = admissibility(SimpleNamespace(contact_force=forces), mu=np.inf)  # held: no cone
+    assert held["toe"] == {"min_normal_n": -2.0, "max_cone_excess_n": None}
 
 
 def test_bad_push_off_config_is_refused():
@@ -212,7 +214,6 @@ def test_reference_and_chosen_design_agree_on_the_takeoff(push_off):
     assert a["H_back_takeoff"] == pytest.approx(b["H_back_takeoff"], rel=0.02)
 
 
-@pytest.mark.slow
 def test_prescribed_reaction_follows_the_two_peak_law():
     from drakesynth.engine.reaction_laws import local_maxima
     from drakesynth.phases.reaction_jump import run_prescribed_reaction
@@ -224,7 +225,10 @@ def test_prescribed_reaction_follows_the_two_peak_law():
     Fz = sum(rec.contact_force[n][:, 2] for n in CONTACT_POINTS)
     assert len(local_maxima(Fz)) == 2  # two peaks, as the law
     assert s["v_cm_takeoff"][1] == pytest.approx(1.5, rel=0.02)
-    assert s["min_vertical_reaction_n"] >= 0.0  # the support never pulls
+    assert s["min_vertical_reaction_n"] >= 0.0  # the support as a whole never pulls
+    # but the held foot balances the body's moment with a heel-toe couple: the toe pulls, and
+    # the summary says so (measured: toe -1.8 kN at the end of the push)
+    assert s["pulling_points_n"]["toe"] < -1000.0
     assert s["momentum_theorem_error"]["linear"] < 1e-3
 
 

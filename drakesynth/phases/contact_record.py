@@ -87,12 +87,14 @@ class SupportRecorder:
         return EventStatus.Succeeded()
 
 
-def to_record(setup, samples) -> tuple[MotionRecord, dict]:
+def to_record(setup, samples, arch_passive=True) -> tuple[MotionRecord, dict]:
     """The samples as a MotionRecord (phase 0 = support) and the series kept apart:
     ``feedforward`` (N, 13) the synthesizer's torques, ``passive`` (N, 13) the arch's eq. (3)
     torques (zero on the muscular hinges), ``panel`` (N, 2) deflection [m] and rate [m/s],
-    ``contact_power`` (N,) [W]. The record's tau is their sum (disjoint hinges); vdot is a
-    finite difference of v (the recorder samples states, not accelerations)."""
+    ``contact_power`` (N,) [W]. The record's tau is their sum (disjoint hinges when
+    ``arch_passive``: the synthesizer held the arch in L; otherwise the arch's torque is the
+    synthesized one plus eq. (3)'s); vdot is a finite difference of v (the recorder samples
+    states, not accelerations)."""
     plant, human = setup.plant, setup.human
     t = np.array([s["t"] for s in samples])
     x = np.array([s["x"] for s in samples])
@@ -107,7 +109,8 @@ def to_record(setup, samples) -> tuple[MotionRecord, dict]:
     arch = [HINGES.index(j) for j in ARCH_JOINTS]
     # eq. (8) with the arch rows in L keeps U_syn off the arch to round-off (a program on a
     # combination of coordinates, e.g. the shank's world angle, has arch entries in its row)
-    if np.abs(feedforward[:, arch]).max(initial=0.0) > 1e-9 * max(1.0, np.abs(feedforward).max()):
+    scale = 1e-9 * max(1.0, np.abs(feedforward).max())
+    if arch_passive and np.abs(feedforward[:, arch]).max(initial=0.0) > scale:
         raise RuntimeError("the synthesizer put torque on a passive arch hinge")
     passive = np.zeros_like(feedforward)
     passive[:, arch] = np.array([s["u2"] for s in samples])

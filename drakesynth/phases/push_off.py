@@ -14,6 +14,7 @@ import numpy as np
 from drakesynth.engine.constraints import CoordinateProgram
 from drakesynth.engine.programs import chain_spans
 from drakesynth.model.plant import (
+    ARCH_JOINTS,
     MUSCLE_JOINTS,
     lowest_contact_height,
     set_base_velocity_for,
@@ -133,7 +134,7 @@ def finish(systems: SupportSystems, timing: dict, mu=None) -> SupportResult:
     """MotionRecord, hand-over state and summary of a finished simulate() run."""
     setup = systems.setup
     samples = systems.recorder.samples
-    record, extra = to_record(setup, samples)
+    record, extra = to_record(setup, samples, set(ARCH_JOINTS) <= set(systems.passive_joints))
     end = len(samples) - 1
     if mu is None:
         mu = platform_properties(setup.plant, setup.scene_graph, setup.platform).mu

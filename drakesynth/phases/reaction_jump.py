@@ -2,10 +2,13 @@
 
 The feet hold contact (physical constraints P: heel x, z and toe z at their touchdown places)
 and are rigid here (the arch hinges are held at rest by programs: held feet leave the arch loop a
-mechanism that eq. (3) alone lets fold into its barrier under body loads); the support reaction
-is the multipliers' force. Ankle, knee and hip carry no joint program: the centre-of-mass
-theorem m a_cm = R(t) + m g (ComTheorem, x and z, R = eq. 12) and a constant pelvis pitch take
-their place, so the internal torques shape the reaction. Continuous plant, no platform.
+mechanism that eq. (3) alone lets fold into its barrier under body loads); those programs are
+realised by torques on the arch hinges, so the arch is not kept in L here (kept there, the three
+hold rows cannot also hold four arch hinges: the Gauss solve let the held foot slide off at
+10 m/s within 0.07 s); the support reaction is the multipliers' force. Ankle, knee and hip
+carry no joint program: the centre-of-mass theorem m a_cm = R(t) + m g (ComTheorem, x and z,
+R = eq. 12) and a constant pelvis pitch take their place, so the internal torques shape the
+reaction. Continuous plant, no platform.
 """
 
 from __future__ import annotations
@@ -85,8 +88,10 @@ def held_forces(holds, instance):
 
 
 def run_prescribed_reaction(cfg: ReactionConfig | None = None) -> SupportResult:
-    """The rebound jump of ReactionConfig. The summary adds the law's peak and the largest /
-    rms deviation of the realised vertical reaction (the multipliers) from it."""
+    """The rebound jump of ReactionConfig. The summary adds the law's peak, the largest / rms
+    deviation of the realised vertical reaction (the multipliers) from it, and the held points
+    whose normal force pulls (``pulling_points_n``: point -> least normal force [N], below
+    -1 N): the law is met by the total, not point by point."""
     cfg = cfg or ReactionConfig()
     setup = make_plant(0.0, platform=False)
     plant, human = setup.plant, setup.human
@@ -118,7 +123,7 @@ def run_prescribed_reaction(cfg: ReactionConfig | None = None) -> SupportResult:
     ]
     systems = build_support(
         programs, Integration("runge_kutta3", cfg.accuracy), surface=False, constraints=holds,
-        forces=held_forces(holds, human),
+        forces=held_forces(holds, human), passive_joints=(),
     )  # fmt: skip
     x0[plant.num_positions() :] = _descent_rates(plant, ctx, human, cfg.v_down)
     result = finish(systems, simulate(systems, x0, cfg.tau), mu=np.inf)
@@ -132,6 +137,10 @@ def run_prescribed_reaction(cfg: ReactionConfig | None = None) -> SupportResult:
         reaction_error_rms=float(np.sqrt(np.mean((Fz - law) ** 2)) / peak),
         horizontal_error_max=float(np.abs(Fx - law_x.evaluate(rec.t)[0]).max() / peak),
         min_vertical_reaction_n=float(Fz[1:-1].min()),
+        # the held foot takes a moment as a heel-toe couple: a point may pull while the total
+        # pushes (measured on the defaults: toe -1.8 kN at the end, heel -0.16 kN at t = 0)
+        pulling_points_n={n: a["min_normal_n"] for n, a in result.summary["admissibility"].items()
+                          if a["min_normal_n"] < -1.0},  # fmt: skip
         friction_ratio_max=float(np.max(np.abs(Fx[1:-1]) / np.maximum(Fz[1:-1], 1e-9))),
     )  # fmt: skip
     return result

@@ -109,6 +109,9 @@ class SupportSystems:
     recorder: SupportRecorder
     witness: TakeoffWitness | None
     integration: Integration
+    #: hinges the synthesizer keeps free of U_syn (in L): the foot arch, unless a study holds
+    #: the arch rigid by programs (drakesynth.phases.reaction_jump)
+    passive_joints: tuple = ARCH_JOINTS
 
 
 def arch_params(file_name=None) -> dict:
@@ -119,13 +122,14 @@ def arch_params(file_name=None) -> dict:
 
 def build_support(
     programs, integration: Integration | None = None, surface: bool = True, file_name=None,
-    constraints=(), meshcat=None, forces=None,
+    constraints=(), meshcat=None, forces=None, passive_joints=ARCH_JOINTS,
 ) -> SupportSystems:  # fmt: skip
     """Plant (human ``file_name`` or the default, on the platform when ``surface``), eq. (3)
     arch, synthesizer with ``programs`` (and physical ``constraints``), recorder, witness.
 
     ``forces``: optional per-sample contact-force function for the recorder (see
-    SupportRecorder; default: the hydroelastic per-point forces)."""
+    SupportRecorder; default: the hydroelastic per-point forces). ``passive_joints``: hinges
+    kept in L (no synthesized torque; default the foot arch, which eq. (3) drives)."""
     integration = integration or Integration()
     setup = make_plant(time_step=0.0, platform=surface, file_name=file_name,
                        stiction_tolerance=integration.stiction_tolerance)  # fmt: skip
@@ -134,7 +138,7 @@ def build_support(
     builder.Connect(plant.get_state_output_port(), u2.GetInputPort("state"))
     synth = builder.AddSystem(
         MotionSynthesizer(
-            plant, programs=programs, constraints=constraints, passive_joints=ARCH_JOINTS,
+            plant, programs=programs, constraints=constraints, passive_joints=passive_joints,
             model_instance=human,
         )
     )  # fmt: skip
@@ -153,7 +157,8 @@ def build_support(
     diagram = builder.Build()
     check_wiring(diagram, wiring)
     recorder = SupportRecorder(setup, names, synth, u2, forces=forces)
-    return SupportSystems(setup, diagram, synth, u2, recorder, witness, integration)
+    return SupportSystems(setup, diagram, synth, u2, recorder, witness, integration,
+                          tuple(passive_joints))  # fmt: skip
 
 
 def simulate(systems: SupportSystems, x0, t_end: float, max_wall=None, watch=None) -> dict:

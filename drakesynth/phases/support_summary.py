@@ -20,13 +20,14 @@ def trapezoid_work(power, t) -> np.ndarray:
 
 def admissibility(record, mu: float) -> dict:
     """Per contact point: the smallest normal force [N] and the largest excess of the
-    tangential force over the friction cone, |F_t| - mu F_n [N], over the samples."""
+    tangential force over the friction cone, |F_t| - mu F_n [N], over the samples (None
+    where mu is infinite: a held point has no cone)."""
     out = {}
     for n in CONTACT_POINTS:
         F = record.contact_force[n]
         Ft = np.linalg.norm(F[:, :2], axis=1)
-        out[n] = {"min_normal_n": float(F[:, 2].min()),
-                  "max_cone_excess_n": float((Ft - mu * F[:, 2]).max())}  # fmt: skip
+        excess = float((Ft - mu * F[:, 2]).max()) if np.isfinite(mu) else None
+        out[n] = {"min_normal_n": float(F[:, 2].min()), "max_cone_excess_n": excess}
     return out
 
 
