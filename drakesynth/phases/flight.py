@@ -233,7 +233,8 @@ def solve_opening_time(x0, t0, config: FlightConfig, progress=None) -> tuple[flo
         raise StudyError(
             f"take-off angular momentum is too small for {config.rotations} rotations: even "
             f"opening at the last moment lands {trials[-1][1]:.3f}; the push-off must give more "
-            "central angular momentum (a larger touchdown H) or ask for fewer rotations"
+            "central angular momentum (a touchdown or push-off programs that take off with a "
+            "larger H) or ask for fewer rotations"
         )
     early = late
     while True:
