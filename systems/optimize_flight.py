@@ -57,6 +57,7 @@ def run(args, meshcat=None, progress=print) -> dict:
         grip=tuple(args.grip) if args.grip else None,
         anatomical_ranges=args.anatomical_ranges,
         max_iterations=args.max_iterations,
+        refinements=args.refinements,
     )
 
     def save(sol, plants, info):  # written only when the physics checks pass
@@ -128,6 +129,9 @@ def main(argv=None):
         help="bound every hinge to its range of motion (drakesynth.model.joint_ranges)",
     )
     p.add_argument("--max-iterations", type=int, default=500)
+    p.add_argument("--refinements", type=int, default=2,
+                   help="a failed stage is retried after one at the geometric mean of its scale "
+                   "and the last solved, up to this many times in a row")  # fmt: skip
     p.add_argument("--takeoff", type=Path, help="a study's motion.npz: its take-off")
     p.add_argument("--vz", type=float, help="rigid take-off: CoM vertical velocity [m/s]")
     p.add_argument("--H", type=float, default=85.0, help="rigid take-off: momentum [kg m^2/s]")
@@ -147,6 +151,8 @@ def main(argv=None):
     numbers = [args.rotations, args.torque_scale, args.H, args.vx, args.landing_tolerance]
     if not all(math.isfinite(v) for v in numbers) or args.torque_scale <= 0:
         p.error("numeric options must be finite and --torque-scale positive")
+    if args.refinements < 0:
+        p.error(f"--refinements must be 0 or more, got {args.refinements}")
     if args.knots < 3 or args.max_iterations < 1:
         p.error(f"--knots must be >= 3 and --max-iterations >= 1, got {args.knots}")
     if args.takeoff is not None and args.takeoff.name != "motion.npz" or (

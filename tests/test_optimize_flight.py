@@ -114,6 +114,8 @@ def test_violation_summary_groups_knots_by_kind():
 def test_bad_config_is_named():
     with pytest.raises(ValueError, match="knots must be >= 3"):
         FlightOcpConfig(knots=2)
+    with pytest.raises(ValueError, match="refinements must be >= 0"):
+        FlightOcpConfig(refinements=-1)
     with pytest.raises(ValueError, match="solver must be"):
         FlightOcpConfig(solver="gurobi")
 
@@ -266,3 +268,33 @@ def test_programs_of_a_solution_that_breaks_the_invariants_are_not_written(short
     sol.t = g.t[0] + 1.2 * (g.t - g.t[0])  # the same knots on a stretched clock
     bad = save_solution_programs(tmp_path / "bad.json", plants, sol, x0, {"torque_scale": 1.0})
     assert not bad["saved"] and not (tmp_path / "bad.json").exists()
+
+
+def test_a_failed_stage_is_retried_after_the_geometric_mean_of_it_and_the_last_solved():
+    from drakesynth.optimize.flight_study import refined_scale
+
+    assert refined_scale(5.0, 3.5, 0, 2) == pytest.approx((5.0 * 3.5) ** 0.5)
+    assert refined_scale(5.0, 3.5, 1, 2) == pytest.approx((5.0 * 3.5) ** 0.5)
+    assert refined_scale(5.0, 3.5, 2, 2) is None  # the refinements in a row used up
+    assert refined_scale(None, 3.5, 0, 2) is None  # nothing solved yet: nothing between
+    assert refined_scale(3.6, 3.5, 0, 2) is None  # within 5 %: no smaller step left
+    assert refined_scale(5.0, 3.5, 0, 0) is None  # off by default
+
+
+def test_refinement_retries_a_failed_final_solve_and_reports_each_attempt(short_flight):
+    """A real OCP: 20 x takes 28 IPOPT iterations and 20 x -> 3 x 213 (measured), so with 40
+    the final solve stops; with refinements the study tries 7.75 x and then 12.4 x (each also
+    past 40 iterations here), says so, and fails with the stages it solved. (On this small
+    problem a smaller step does not take fewer iterations: 20 -> 7.75 x took 252.)"""
+    x0, run = short_flight
+    config = FlightOcpConfig(knots=7, torque_scale=3.0, continuation=(20.0,), max_iterations=40,
+                             refinements=2)  # fmt: skip
+    messages = []
+    with pytest.raises(FlightInfeasible) as err:
+        optimise_flight(x0, 0.0, HORIZON, config, run=run, progress=messages.append)
+    tried = [m for m in messages if "not solved" in m]
+    assert tried == [
+        "continuation: 3 x not solved (kIterationLimit); solving 7.75 x first",
+        "continuation: 7.75 x not solved (kIterationLimit); solving 12.4 x first",
+    ]
+    assert [s[0] for s in err.value.stages] == [20.0] and err.value.reached is not None

@@ -81,6 +81,9 @@ class FlightOcpConfig:
     # cost of 100 rad/s^2 on every hinge); 0 switches it off
     acceleration_weight: float = 1e-3
     max_iterations: int = 500
+    # a continuation stage (or the final solve) that fails is retried after a solve at the
+    # geometric mean of its scale and the last one solved, up to this many times in a row
+    refinements: int = 0
     log_file: str | None = None  # keep the solver's print file here
     solver_options: dict = field(default_factory=dict)  # extra options for the solver
     # ANATOMICAL_RANGES on the hinges the model leaves unbounded. Off by default: with them IPOPT
@@ -93,6 +96,8 @@ class FlightOcpConfig:
             raise ValueError(f"FlightOcpConfig.knots must be >= 3, got {self.knots}")
         if not (math.isfinite(self.torque_scale) and self.torque_scale > 0):
             raise ValueError(f"torque_scale must be positive, got {self.torque_scale}")
+        if self.refinements < 0:
+            raise ValueError(f"FlightOcpConfig.refinements must be >= 0, got {self.refinements}")
         if self.solver not in ("snopt", "ipopt"):
             raise ValueError(f"solver must be 'snopt' or 'ipopt', got {self.solver!r}")
         scales = tuple(float(s) for s in self.continuation)

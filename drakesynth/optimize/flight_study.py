@@ -8,6 +8,7 @@ uses the naive guess), solves the OCP and checks the result against the plant.
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -127,31 +128,38 @@ def optimise_flight(
         duration = goal.horizon or float(guess.t[-1] - guess.t[0])
         guess = naive_guess(plants, x0, duration, goal.rotations, config.knots)
         guess.t = guess.t + reference.t[0]
-    stages = []
-    for scale in config.continuation:  # each stage's solution is the next one's guess
-        stage = dataclasses.replace(config, torque_scale=scale, continuation=())
+    stages, pending, last, refined = [], list(config.continuation) + [None], None, 0
+    while pending:  # each stage's solution is the next one's guess; None: the final solve
+        scale = pending[0]
+        stage = config if scale is None else dataclasses.replace(
+            config, torque_scale=scale, continuation=())  # fmt: skip
+        ocp = FlightOcp(plants, x0, goal, stage, guess)
         if progress:
-            progress(f"continuation: solving at {scale:g} x the published maxima ...")
+            progress(f"continuation: solving at {stage.torque_scale:.3g} x the published maxima ..."
+                     if scale is not None else
+                     f"solving with {config.solver}: {config.knots} knots, "
+                     f"{ocp.prog.num_vars()} variables, cost {config.cost!r}, warm start "
+                     f"{'synthesis' if warm_start else 'naive'}")  # fmt: skip
         try:
-            sol = FlightOcp(plants, x0, goal, stage, guess).solve(progress=progress)
-        except FlightInfeasible as err:  # keep what the continuation reached for the caller
-            err.stages, err.reached = stages, (guess if stages else None)
-            raise
-        stages.append((scale, sol.status, sol.iterations, sol.wall_time))
-        if on_stage is not None:
-            on_stage(scale, sol, plants)
+            sol = ocp.solve(progress=progress)
+        except FlightInfeasible as err:
+            between = refined_scale(last, stage.torque_scale, refined, config.refinements)
+            if between is None or err.status.startswith("empty bounds"):
+                err.stages, err.reached = stages, (guess if stages else None)
+                raise
+            if progress:
+                progress(f"continuation: {stage.torque_scale:.3g} x not solved ({err.status}); "
+                         f"solving {between:.3g} x first")  # fmt: skip
+            pending.insert(0, between)
+            refined += 1
+            continue
+        pending.pop(0)
+        last, refined = stage.torque_scale, 0
+        if scale is not None:
+            stages.append((scale, sol.status, sol.iterations, sol.wall_time))
+            if on_stage is not None:
+                on_stage(scale, sol, plants)
         guess = Guess(sol.t, sol.q, sol.v, sol.a, sol.u)
-    ocp = FlightOcp(plants, x0, goal, config, guess)
-    if progress:
-        progress(
-            f"solving with {config.solver}: {config.knots} knots, {ocp.prog.num_vars()} "
-            f"variables, cost {config.cost!r}, warm start {'synthesis' if warm_start else 'naive'}"
-        )
-    try:
-        sol = ocp.solve(progress=progress)
-    except FlightInfeasible as err:
-        err.stages, err.reached = stages, (guess if stages else None)
-        raise
     check = check_against_plant(plants, sol)
     act = plants.actuated_v
     costs = evaluate_costs(sol.t, sol.u, sol.v[:, act], ocp.lower, ocp.upper)
@@ -162,6 +170,15 @@ def optimise_flight(
         plants, run, ocp, sol, check, costs, guess_costs, reference.u, synthesis_time,
         stages + [(config.torque_scale, sol.status, sol.iterations, sol.wall_time)],
     )  # fmt: skip
+
+
+def refined_scale(solved, failed, refined: int, refinements: int):
+    """The torque scale to solve before retrying ``failed``: the geometric mean of it and the
+    last scale ``solved`` (None when nothing was solved yet, the ``refinements`` allowed in a
+    row are used up, or the two lie within 5 % of each other)."""
+    if solved is None or refined >= refinements or solved <= 1.05 * failed:
+        return None
+    return math.sqrt(solved * failed)
 
 
 def synthesised_muscle_torques(run, names) -> np.ndarray:

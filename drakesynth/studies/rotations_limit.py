@@ -48,6 +48,9 @@ class LimitConfig:
     max_evaluations: int = 70  # push-off syntheses per rotation count (about 13 s each)
     knots: int = 41
     continuation: tuple = CONTINUATION + (1.0,)  # flight torque scales, largest first
+    #: a failed flight stage is retried after one at the geometric mean of its scale and the
+    #: last solved, up to this many times in a row (FlightOcpConfig.refinements)
+    refinements: int = 2
     #: every hinge within its range of motion (drakesynth.model.joint_ranges) in the flight;
     #: without them the optimiser folds the knee to 4.1 rad (measured on the showcase)
     anatomical_ranges: bool = True
@@ -77,7 +80,8 @@ def flight_limit(x0, t0: float, rotations: float, config: LimitConfig, progress=
     scales = [float(s) for s in config.continuation]
     ocp = FlightOcpConfig(knots=config.knots, torque_scale=scales[-1],
                           continuation=tuple(scales[:-1]), grip=config.grip,
-                          anatomical_ranges=config.anatomical_ranges)  # fmt: skip
+                          anatomical_ranges=config.anatomical_ranges,
+                          refinements=config.refinements)  # fmt: skip
     goal = FlightGoal(rotations=rotations, upright_tolerance_deg=config.upright_tolerance_deg)
     begin = time.perf_counter()
     lowest = {}  # the lowest scale's solution, kept if a later stage fails (see run())
