@@ -103,3 +103,17 @@ def test_a_flight_trajectory_drives_muscular_hinges_only():
     assert not FlightConfig(trajectory=progs).programmed_by_trajectory  # 2 of 9 hinges
     with pytest.raises(ValueError, match="not muscular hinges"):
         FlightConfig(trajectory={"talonavicular": progs["knee"]})
+
+
+def test_a_synthesis_past_the_torque_scale_does_not_agree():
+    """The programs' synthesis must stay within TORQUE_TOL of the OCP's torque scale (the
+    arch it relaxes): a 1.5 x solution that synthesised at 17 x was not its OCP's flight."""
+    from drakesynth.studies.flight_programs import TORQUE_TOL, agrees
+
+    check = dict(rotations_ocp=4.0, rotations_synthesis=4.005, com_difference_m=0.01,
+                 peak_ratio_synthesis=2.72)  # fmt: skip
+    assert TORQUE_TOL == 1.1
+    assert agrees(check) and agrees(check, torque_scale=2.5)  # 2.72 <= 2.75
+    assert not agrees({**check, "peak_ratio_synthesis": 17.1}, torque_scale=1.5)
+    assert not agrees({**check, "rotations_synthesis": 3.98}, torque_scale=2.5)
+    assert not agrees({**check, "com_difference_m": 0.03}, torque_scale=2.5)

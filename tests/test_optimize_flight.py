@@ -262,11 +262,16 @@ def test_programs_of_a_solution_that_breaks_the_invariants_are_not_written(short
     g = guess_from_run(plants, run)
     sol = SimpleNamespace(t=g.t, q=g.q, v=g.v, a=g.a, lam=np.zeros((len(g.t), 2)),
                           lam_c=np.zeros((len(g.t) - 1, 2)), grip_pair=None)  # fmt: skip
-    good = save_solution_programs(tmp_path / "good.json", plants, sol, x0, {"torque_scale": 1.0})
+    # the synthesised (hand-set) tuck as a "solution" at a scale its torques stay within
+    good = save_solution_programs(tmp_path / "good.json", plants, sol, x0, {"torque_scale": 100.0})
     assert good["saved"] and keeps_invariants(good), good
-    assert read_programs(tmp_path / "good.json")[2]["torque_scale"] == 1
+    assert read_programs(tmp_path / "good.json")[2]["torque_scale"] == 100
+    # the same programs claimed at 1 x: their synthesis needs more than 1.1 x, not written
+    over = save_solution_programs(tmp_path / "over.json", plants, sol, x0, {"torque_scale": 1.0})
+    assert over["peak_ratio_synthesis"] > 1.1 and not over["saved"]
+    assert not (tmp_path / "over.json").exists()
     sol.t = g.t[0] + 1.2 * (g.t - g.t[0])  # the same knots on a stretched clock
-    bad = save_solution_programs(tmp_path / "bad.json", plants, sol, x0, {"torque_scale": 1.0})
+    bad = save_solution_programs(tmp_path / "bad.json", plants, sol, x0, {"torque_scale": 100.0})
     assert not bad["saved"] and not (tmp_path / "bad.json").exists()
 
 

@@ -25,6 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from drakesynth.engine.hermite_programs import HermiteProgram
+from drakesynth.model.plant import HINGES
+from drakesynth.model.torque_limits import torque_ratio
 
 FORMAT = "drakesynth flight programs v1"
 #: [s] over which the synthesis relaxes the foot arch to rest when it flies such programs. The
@@ -211,30 +213,43 @@ def synthesis_agreement(plants, sol, takeoff_state) -> dict:
     full.SetPositions(fctx, run.samples_x[i][:nq])
     com = (plants.plant.CalcCenterOfMassPositionInWorld(ctx)
            - full.CalcCenterOfMassPositionInWorld(fctx))  # fmt: skip
+    names = list(plants.tau_names)
+    tau = run.samples_tau[:, [HINGES.index(n) for n in names]]
     return dict(
         time_s=float(run.samples_t[i] - run.samples_t[0]),
         rotations_ocp=rotations,
         rotations_synthesis=float((phi[1] - phi[0]) / (2 * np.pi)),
         com_difference_m=float(np.linalg.norm(com)),
+        peak_ratio_synthesis=float(torque_ratio(tau, names).max()),
     )
 
 
-def agrees(check: dict, rotations_tol=0.01, com_tol=0.02) -> bool:
-    """Whether a :func:`synthesis_agreement` is within ``rotations_tol`` and ``com_tol`` [m]."""
+#: The synthesis of a flight's programs may pass the OCP's torque scale by this factor: it
+#: relaxes the foot arch that the OCP welds (measured on the 2.5 x showcase flight: 2.72
+#: against 2.5, the lumbar). Beyond it the programs are not the OCP's flight between its knots
+#: (measured: a 1.5 x solution on 41 knots synthesised at 17 x, the lumbar mid-tuck).
+TORQUE_TOL = 1.1
+
+
+def agrees(check: dict, rotations_tol=0.01, com_tol=0.02, torque_scale=None) -> bool:
+    """Whether a :func:`synthesis_agreement` is within ``rotations_tol`` and ``com_tol`` [m]
+    and, given the OCP's ``torque_scale``, its synthesised peak ratio within TORQUE_TOL of it."""
+    torques = torque_scale is None or check["peak_ratio_synthesis"] <= TORQUE_TOL * torque_scale
     return (abs(check["rotations_ocp"] - check["rotations_synthesis"]) <= rotations_tol
-            and check["com_difference_m"] <= com_tol)  # fmt: skip
+            and check["com_difference_m"] <= com_tol and torques)  # fmt: skip
 
 
 def save_solution_programs(path, plants, sol, takeoff_state, info: dict) -> dict:
     """Writes a FlightSolution's programs and grip (write_programs) only if its knots keep the
     flight's invariants (drakesynth.optimize.flight_check) and the synthesis of its programs
-    lands where the solution does (:func:`synthesis_agreement`); returns both checks and
-    ``saved``."""
+    lands where the solution does, within the torque scale ``info["torque_scale"]`` (if
+    given) and TORQUE_TOL (:func:`synthesis_agreement`); returns both checks and ``saved``."""
     from drakesynth.optimize.flight_check import invariant_violation, keeps_invariants
 
     check = dict(invariant_violation(plants.plant, sol.t, sol.q, sol.v))
     check.update(synthesis_agreement(plants, sol, takeoff_state))
-    check["saved"] = bool(keeps_invariants(check) and agrees(check))
+    check["saved"] = bool(keeps_invariants(check)
+                          and agrees(check, torque_scale=info.get("torque_scale")))  # fmt: skip
     if check["saved"]:
         write_programs(path, programs_from_solution(plants, sol), takeoff_state,
                        {**info, "checks": check}, grip_from_solution(sol))  # fmt: skip
