@@ -82,7 +82,9 @@ def test_the_reduced_study_writes_both_optimisations_whole(tmp_path):
     check = flight["programs_check"]
     written = (out / "flight_programs_4.json").exists()
     assert written == check["saved"]
-    assert check["saved"] == (keeps_invariants(check) and agrees(check, torque_scale=100.0))
+    assert check["saved"] == (
+        keeps_invariants(check) and agrees(check, torque_scale=flight["lowest_scale"])
+    )
     if written:
         programs, x0, info = read_programs(out / "flight_programs_4.json")
         np.testing.assert_array_equal(x0, r["takeoff_state"])

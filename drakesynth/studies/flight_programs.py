@@ -25,7 +25,6 @@ from pathlib import Path
 import numpy as np
 
 from drakesynth.engine.hermite_programs import HermiteProgram
-from drakesynth.model.plant import HINGES
 from drakesynth.model.torque_limits import torque_ratio
 
 FORMAT = "drakesynth flight programs v1"
@@ -131,7 +130,7 @@ TAKEOFF_TOL = (0.01, 0.2)
 def takeoff_offset(takeoff_state, file_state) -> tuple[float, float]:
     """The largest (position, velocity) difference between two 16-DoF take-off states on the
     base and the muscular hinges."""
-    iq, iv = _compared_indices()
+    iq, iv, _ = _compared_indices()
     d = np.abs(np.asarray(takeoff_state, float) - np.asarray(file_state, float))
     return float(d[iq].max()), float(d[iv].max())
 
@@ -163,31 +162,30 @@ def started_from(program: HermiteProgram, x0: float, xd0: float) -> HermiteProgr
 
 
 @functools.cache
-def _layout() -> tuple[int, dict]:
-    from drakesynth.model.plant import make_plant
+def _compared_indices() -> tuple[np.ndarray, np.ndarray, dict]:
+    """State indices (16-DoF, [q; v]) of the base and the muscular hinges: positions,
+    velocities, and hinge name -> (position, velocity) index."""
+    from drakesynth.model.plant import (
+        MUSCLE_JOINTS,
+        base_velocity_indices,
+        hinge_position_indices,
+        hinge_velocity_indices,
+        make_plant,
+    )
 
-    plant = make_plant(platform=False).plant
-    joints = [plant.get_joint(j) for j in plant.GetJointIndices()]
-    index = {j.name(): (j.position_start(), j.velocity_start())
-             for j in joints if j.num_positions() == 1}  # fmt: skip
-    return plant.num_positions(), index
+    setup = make_plant(platform=False)
+    plant, human = setup.plant, setup.human
+    nq = plant.num_positions()
+    base_q = plant.GetJointByName("base", human).position_start() + np.arange(3)
+    iq = np.concatenate([base_q, hinge_position_indices(plant, human, MUSCLE_JOINTS)])
+    iv = nq + np.concatenate([base_velocity_indices(plant, human),
+                              hinge_velocity_indices(plant, human, MUSCLE_JOINTS)])  # fmt: skip
+    return iq, iv, dict(zip(MUSCLE_JOINTS, zip(iq[3:], iv[3:], strict=True), strict=True))
 
 
 def _hinge_state(x, name) -> tuple[float, float]:
-    nq, index = _layout()
-    iq, iv = index[name]
-    return float(x[iq]), float(x[nq + iv])
-
-
-def _compared_indices():
-    from drakesynth.model.plant import ARCH_JOINTS
-
-    nq, index = _layout()
-    arch_q = {index[j][0] for j in ARCH_JOINTS}
-    arch_v = {nq + index[j][1] for j in ARCH_JOINTS}
-    iq = [i for i in range(nq) if i not in arch_q]
-    iv = [i for i in range(nq, 2 * nq) if i not in arch_v]
-    return iq, iv
+    iq, iv = _compared_indices()[2][name]
+    return float(x[iq]), float(x[iv])
 
 
 def synthesis_agreement(plants, sol, takeoff_state) -> dict:
@@ -195,6 +193,7 @@ def synthesis_agreement(plants, sol, takeoff_state) -> dict:
     16-DoF ``takeoff_state`` (exact physics, not the OCP's transcription) and compares, at the
     solution's final time, the pelvis rotation and the CoM position with the solution's."""
     from drakesynth.optimize.flight_guess import pelvis_coeffs
+    from drakesynth.optimize.flight_study import synthesised_muscle_torques
     from drakesynth.phases.flight import FlightConfig, simulate_flight
     from drakesynth.phases.flight_state import pelvis_angle
 
@@ -214,7 +213,7 @@ def synthesis_agreement(plants, sol, takeoff_state) -> dict:
     com = (plants.plant.CalcCenterOfMassPositionInWorld(ctx)
            - full.CalcCenterOfMassPositionInWorld(fctx))  # fmt: skip
     names = list(plants.tau_names)
-    tau = run.samples_tau[:, [HINGES.index(n) for n in names]]
+    tau = synthesised_muscle_torques(run, names)
     return dict(
         time_s=float(run.samples_t[i] - run.samples_t[0]),
         rotations_ocp=rotations,
