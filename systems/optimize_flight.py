@@ -2,6 +2,8 @@
 
     python systems/optimize_flight.py                      # the showcase's take-off, 4 rotations
     python systems/optimize_flight.py --vz 6 --H 85        # a rigid take-off (systems/flight.py)
+    python systems/optimize_flight.py --warm-programs F --continuation 3.5 --torque-scale 2.5 \
+        --power-limit 10000                                # from a solution, power bounded
 
 Synthesises the flight by eq. (8) for the warm start, solves the OCP on the welded flight plant
 (drakesynth.optimize) under the published torque maxima (--torque-scale 1), reached by
@@ -19,7 +21,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from drakesynth.errors import exit_on_study_error
+from drakesynth.errors import StudyError, exit_on_study_error
 from drakesynth.model.torque_limits import peak_torque_ratio
 from drakesynth.optimize.flight_costs import COSTS
 from drakesynth.optimize.flight_ocp import FlightGoal, FlightInfeasible, FlightOcpConfig
@@ -37,7 +39,7 @@ from drakesynth.optimize.flight_study import (
     takeoff_state,
 )
 from drakesynth.outputs.results import write_results
-from drakesynth.studies.flight_programs import save_solution_programs
+from drakesynth.studies.flight_programs import programs_flight, save_solution_programs
 
 
 def run(args, meshcat=None, progress=print) -> dict:
@@ -58,7 +60,16 @@ def run(args, meshcat=None, progress=print) -> dict:
         anatomical_ranges=args.anatomical_ranges,
         max_iterations=args.max_iterations,
         refinements=args.refinements,
+        power_limit_w=args.power_limit,
     )
+    run = None
+    if args.warm_programs is not None:  # an earlier solution's synthesis as the warm start
+        run = programs_flight(x0, t0, args.rotations, args.warm_programs)
+        if run is None:
+            raise StudyError(
+                f"--warm-programs {args.warm_programs}: its programs are for another take-off "
+                "or number of rotations; give the file solved for this one"
+            )
 
     def save(sol, plants, info):  # written only when the physics checks pass
         check = save_solution_programs(args.save_programs, plants, sol, x0, info)
@@ -70,11 +81,12 @@ def run(args, meshcat=None, progress=print) -> dict:
         if args.save_programs:
             save(sol, plants, dict(solver=config.solver, status=sol.status, torque_scale=scale,
                                    rotations=args.rotations, note="continuation stage",
+                                   power_limit_w=args.power_limit,
                                    peak_torque_ratio_optimised=peak_torque_ratio(
                                        sol.u, list(plants.tau_names))))  # fmt: skip
 
     study = optimise_flight(x0, t0, goal, config, t_open=args.t_open, progress=progress,
-                            on_stage=keep_stage)  # fmt: skip
+                            on_stage=keep_stage, run=run)  # fmt: skip
     sol, plants = study.solution, study.plants
     total = sum(w for *_, w in study.stages)
     progress(f"{sol.status} after {sol.iterations} iterations, {sol.wall_time:.1f} s "
@@ -88,7 +100,7 @@ def run(args, meshcat=None, progress=print) -> dict:
     )  # fmt: skip
     if args.save_programs:  # the flight's programs for the synthesis (the showcase's data file)
         keys = ("solver", "status", "torque_scale", "rotations", "peak_torque_ratio_optimised")
-        save(sol, plants, {k: summary[k] for k in keys})
+        save(sol, plants, {**{k: summary[k] for k in keys}, "power_limit_w": args.power_limit})
     out = Path(args.out).absolute()
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
@@ -137,6 +149,14 @@ def main(argv=None):
     p.add_argument("--H", type=float, default=85.0, help="rigid take-off: momentum [kg m^2/s]")
     p.add_argument("--vx", type=float, default=-0.3, help="rigid take-off: CoM x velocity")
     p.add_argument("--t-open", type=float, help="synthesis opening time (else solved)")
+    p.add_argument(
+        "--power-limit",
+        type=float,
+        metavar="W",
+        help="bound the total positive joint power at every knot [W]",
+    )
+    p.add_argument("--warm-programs", type=Path, metavar="FILE", help="warm start: the synthesis"
+                   " of a flight-programs file's programs (solved for this take-off)")  # fmt: skip
     p.add_argument("--horizon", type=float, help="short horizon [s] instead of the landing")
     p.add_argument("--landing-tolerance", type=float, default=0.3, help="rad per hinge")
     p.add_argument("--upright-tolerance", type=float, default=10.0, help="deg")
@@ -160,11 +180,17 @@ def main(argv=None):
         p.error(f"--takeoff {args.takeoff}: give the motion.npz a study wrote")
     if args.vz is not None and not (math.isfinite(args.vz) and args.vz > 0):
         p.error(f"--vz must be a positive take-off velocity, got {args.vz}")
+    if args.power_limit is not None and not (
+        math.isfinite(args.power_limit) and args.power_limit > 0
+    ):
+        p.error(f"--power-limit must be a positive power in W, got {args.power_limit}")
+    if args.warm_programs is not None and not args.warm_programs.is_file():
+        p.error(f"--warm-programs {args.warm_programs}: no such file; give a flight-programs JSON")
     if args.horizon is not None and not args.horizon > 0:
         p.error(f"--horizon must be positive, got {args.horizon}")
     try:
         summary = run(args)
-    except FlightInfeasible as err:  # a goal its inputs explain: one line, exit code 2
+    except (FlightInfeasible, StudyError) as err:  # its inputs explain it: one line, exit 2
         exit_on_study_error(err, p.prog)
     except ValueError as err:
         p.error(str(err))

@@ -303,3 +303,42 @@ def test_refinement_retries_a_failed_final_solve_and_reports_each_attempt(short_
         "continuation: 7.75 x not solved (kIterationLimit); solving 12.4 x first",
     ]
     assert [s[0] for s in err.value.stages] == [20.0] and err.value.reached is not None
+
+
+def test_positive_power_rows_and_their_jacobian():
+    from pydrake.autodiffutils import ExtractGradient, ExtractValue, InitializeAutoDiff
+
+    from drakesynth.optimize.flight_constraints import PositivePower
+
+    u, w, s = np.array([100.0, -50.0]), np.array([20.0, 10.0]), np.array([1.5, 0.0])
+    z = np.concatenate([u, w, s])
+    np.testing.assert_allclose(PositivePower()(z), [2.0 - 1.5, -0.5])  # kW
+    out = PositivePower()(InitializeAutoDiff(z))
+    J = ExtractGradient(out)
+    eps, fd = 1e-6, np.empty((2, 6))
+    for i in range(6):
+        e = np.zeros(6)
+        e[i] = eps
+        fd[:, i] = (PositivePower()(z + e) - PositivePower()(z - e)) / (2 * eps)
+    np.testing.assert_allclose(ExtractValue(out)[:, 0], PositivePower()(z))
+    np.testing.assert_allclose(J, fd, atol=1e-9)
+
+
+def test_power_limit_holds_the_total_positive_power_at_every_knot(short_flight):
+    x0, run = short_flight
+    free = optimise_flight(x0, 0.0, HORIZON, FlightOcpConfig(knots=7, torque_scale=5.0),
+                           run=run, progress=None)  # fmt: skip
+    act = free.plants.actuated_v
+
+    def knot_power(sol):
+        return np.clip(sol.u * sol.v[:, act], 0.0, None).sum(axis=1)
+
+    peak = knot_power(free.solution).max()
+    limit = 0.6 * peak
+    config = FlightOcpConfig(knots=7, torque_scale=5.0, power_limit_w=limit)
+    bounded = optimise_flight(x0, 0.0, HORIZON, config, run=run, progress=None)
+    assert bounded.solution.status == "kSolutionFound"
+    assert knot_power(bounded.solution).max() <= limit * (1 + 1e-6)
+    assert bounded.check["dynamics_rel_knots"] <= 1e-6
+    with pytest.raises(ValueError, match="power_limit_w must be a positive power"):
+        FlightOcpConfig(power_limit_w=-1.0)

@@ -1,6 +1,7 @@
 """Constraint data of the flight optimisation: joint ranges, the landing feet heights and their
 descent (a landing is the lowest foot point coming down onto the platform, as the synthesis's
-LandingWitness sees it; feet that touch while rising only graze it and fly on)."""
+LandingWitness sees it; feet that touch while rising only graze it and fly on), and the bound on
+the total positive joint power."""
 
 from __future__ import annotations
 
@@ -13,9 +14,18 @@ from drakesynth.model.joint_ranges import ANATOMICAL_RANGES
 from drakesynth.model.plant import contact_frames
 from drakesynth.optimize.flight_transcription import float_values, with_gradient
 
-__all__ = ["SOFTMIN_EPS", "ANATOMICAL_RANGES", "joint_ranges", "FeetHeights", "FeetDescending"]
+__all__ = [
+    "SOFTMIN_EPS",
+    "ANATOMICAL_RANGES",
+    "joint_ranges",
+    "FeetHeights",
+    "FeetDescending",
+    "PositivePower",
+    "add_power_bound",
+]
 
 SOFTMIN_EPS = 0.002  # m
+P_UNIT = 1000.0  # W: the power rows and their slacks in kW
 
 
 def joint_ranges(plant, anatomical=True) -> tuple[np.ndarray, np.ndarray]:
@@ -87,3 +97,38 @@ class FeetDescending:
             e[i] = self.EPS_Q
             dq[:, i] = (self.jacobian_z(q + e) - self.jacobian_z(q - e)) @ v / (2 * self.EPS_Q)
         return with_gradient(z, J @ v, np.hstack([dq, J]))
+
+
+class PositivePower:
+    """Constraint function on [u (nu), qdot (nu), s (nu)] at one knot: u_j qdot_j / P_UNIT - s_j
+    (bounded above by zero in the program), so the slack s_j >= 0 is at least hinge j's positive
+    power in kW."""
+
+    def __call__(self, z):
+        zv = float_values(z)
+        nu = len(zv) // 3
+        u, w, s = zv[:nu], zv[nu : 2 * nu], zv[2 * nu :]
+        jac = np.hstack([np.diag(w), np.diag(u), -P_UNIT * np.eye(nu)]) / P_UNIT
+        return with_gradient(z, u * w / P_UNIT - s, jac)
+
+
+def add_power_bound(prog, u, qdot_act, limit_w: float):
+    """Bounds the total positive joint power at every knot: sum_j max(0, u_kj qdot_kj) <=
+    ``limit_w`` [W], by slacks s_kj >= 0 with s_kj >= u_kj qdot_kj (PositivePower) and the
+    linear sum_j s_kj <= limit (the epigraph of the positive part). u, qdot_act (N, nu);
+    returns the slacks (N, nu, in kW)."""
+    knots, nu = u.shape
+    s = prog.NewContinuousVariables(knots, nu, "positive_power_kW")
+    power = PositivePower()
+    for k in range(knots):
+        prog.AddBoundingBoxConstraint(0.0, np.inf, s[k]).evaluator().set_description(
+            f"positive power slack@{k}"
+        )
+        prog.AddConstraint(
+            power, np.full(nu, -np.inf), np.zeros(nu), np.concatenate([u[k], qdot_act[k], s[k]]),
+            f"joint power@{k}",
+        )  # fmt: skip
+        prog.AddLinearConstraint(
+            np.ones((1, nu)), [-np.inf], [limit_w / P_UNIT], s[k]
+        ).evaluator().set_description(f"total positive power bound@{k}")
+    return s

@@ -90,12 +90,21 @@ class FlightOcpConfig:
     # did not converge on the short-horizon test problem in 500 iterations although no range is
     # active at the solution found without them (an interior-point/L-BFGS difficulty not solved).
     anatomical_ranges: bool = False
+    # bound on the total positive joint power sum_j max(0, tau_j qdot_j) [W] at every knot
+    # (drakesynth.optimize.flight_constraints.add_power_bound); None: unbounded
+    power_limit_w: float | None = None
 
     def __post_init__(self):
         if self.knots < 3:
             raise ValueError(f"FlightOcpConfig.knots must be >= 3, got {self.knots}")
         if not (math.isfinite(self.torque_scale) and self.torque_scale > 0):
             raise ValueError(f"torque_scale must be positive, got {self.torque_scale}")
+        if self.power_limit_w is not None and not (
+            math.isfinite(self.power_limit_w) and self.power_limit_w > 0
+        ):
+            raise ValueError(
+                f"power_limit_w must be a positive power in W, got {self.power_limit_w}"
+            )
         if self.refinements < 0:
             raise ValueError(f"FlightOcpConfig.refinements must be >= 0, got {self.refinements}")
         if self.solver not in ("snopt", "ipopt"):

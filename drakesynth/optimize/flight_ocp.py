@@ -13,7 +13,8 @@ The transcription (drakesynth.optimize.flight_transcription) runs on the welded 
   within ``torque_scale`` x the published two-sided maxima (drakesynth.model.torque_limits),
   free final time within ``duration_bounds`` (the CoM parabola fixes the flight time once
   the landing posture's CoM height is chosen);
-- optional grip: hand point on a shank point over a range of knots, its force in the dynamics.
+- optional grip: hand point on a shank point over a range of knots, its force in the dynamics;
+- optional bound on the total positive joint power at every knot (``power_limit_w``).
 
 An unsuccessful solve raises FlightInfeasible naming the violated constraints
 (MathematicalProgramResult.GetInfeasibleConstraintNames), never returns a "solution".
@@ -29,9 +30,11 @@ from pydrake.solvers import MathematicalProgram
 from drakesynth.model.torque_limits import torque_bounds
 from drakesynth.optimize.flight_constraints import (  # re-exported
     ANATOMICAL_RANGES,
+    P_UNIT,
     SOFTMIN_EPS,
     FeetDescending,
     FeetHeights,
+    add_power_bound,
     joint_ranges,
 )
 from drakesynth.optimize.flight_costs import add_acceleration_regulariser, add_cost
@@ -164,6 +167,11 @@ class FlightOcp(FlightOcpSolve):
             self.upper,
             config.cost_weight,
         )
+        self.power_slack = None
+        if config.power_limit_w is not None:
+            self.power_slack = add_power_bound(
+                prog, self.u, self.v[:, plants.actuated_v], config.power_limit_w
+            )
         T_guess = float(self.guess.t[-1] - self.guess.t[0])
         add_acceleration_regulariser(
             prog, self.a[:, plants.actuated_v], T_guess / (N - 1),
@@ -258,5 +266,8 @@ class FlightOcp(FlightOcpSolve):
         if self.peak is not None:
             ratio = np.max(np.abs(g.u) / np.where(g.u >= 0, self.upper, -self.lower))
             prog.SetInitialGuess(self.peak, min(max(ratio, 0.05), 10.0))
+        if self.power_slack is not None:
+            P = g.u * g.v[:, self.plants.actuated_v] / P_UNIT
+            prog.SetInitialGuess(self.power_slack, np.maximum(P, 0.0))
         prog.SetInitialGuess(self.lam, np.zeros(self.lam.shape))
         prog.SetInitialGuess(self.lam_c, np.zeros(self.lam_c.shape))

@@ -154,6 +154,21 @@ def matching_programs(takeoff_state, rotations, path=SHOWCASE_FILE, tol=TAKEOFF_
     return {n: started_from(p, *_hinge_state(x_to, n)) for n, p in programs.items()}
 
 
+def programs_flight(takeoff_state, t0, rotations, path=SHOWCASE_FILE):
+    """The recorded eq. (8) flight of a flight-programs file's programs and grip from the
+    16-DoF ``takeoff_state`` at ``t0`` (a warm start for the flight optimisation from an
+    earlier solution); None when the file is not for this take-off (:func:`matching_programs`)."""
+    from drakesynth.phases.flight import FlightConfig, simulate_flight
+
+    programs = matching_programs(takeoff_state, rotations, path)
+    if programs is None:
+        return None
+    config = FlightConfig(rotations=rotations, trajectory=programs, arch_relax=ARCH_RELAX,
+                          grip=read_grip(path))  # fmt: skip
+    t_end = t0 + max(p.t[-1] for p in programs.values())
+    return simulate_flight(np.asarray(takeoff_state, float), t0, t_end, config, record=True)
+
+
 def started_from(program: HermiteProgram, x0: float, xd0: float) -> HermiteProgram:
     """``program`` with its first knot's value and rate replaced by ``x0``, ``xd0``."""
     x, xd = program.x.copy(), program.xd.copy()
@@ -191,7 +206,9 @@ def _hinge_state(x, name) -> tuple[float, float]:
 def synthesis_agreement(plants, sol, takeoff_state) -> dict:
     """Flies a FlightSolution's programs (and grip) through the eq. (8) synthesis from the
     16-DoF ``takeoff_state`` (exact physics, not the OCP's transcription) and compares, at the
-    solution's final time, the pelvis rotation and the CoM position with the solution's."""
+    solution's final time, the pelvis rotation and the CoM position with the solution's; also
+    the synthesis's peak torque ratio and peak total positive power of the muscular hinges."""
+    from drakesynth.model.plant import hinge_velocity_indices
     from drakesynth.optimize.flight_guess import pelvis_coeffs
     from drakesynth.optimize.flight_study import synthesised_muscle_torques
     from drakesynth.phases.flight import FlightConfig, simulate_flight
@@ -214,12 +231,14 @@ def synthesis_agreement(plants, sol, takeoff_state) -> dict:
            - full.CalcCenterOfMassPositionInWorld(fctx))  # fmt: skip
     names = list(plants.tau_names)
     tau = synthesised_muscle_torques(run, names)
+    qdot = run.samples_x[:, nq + hinge_velocity_indices(full, inst, names)]
     return dict(
         time_s=float(run.samples_t[i] - run.samples_t[0]),
         rotations_ocp=rotations,
         rotations_synthesis=float((phi[1] - phi[0]) / (2 * np.pi)),
         com_difference_m=float(np.linalg.norm(com)),
         peak_ratio_synthesis=float(torque_ratio(tau, names).max()),
+        peak_power_synthesis_w=float(np.clip(tau * qdot, 0.0, None).sum(axis=1).max()),
     )
 
 
