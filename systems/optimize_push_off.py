@@ -16,6 +16,7 @@ reduced problem of the tests.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -105,6 +106,8 @@ def main(argv=None):
         default=None,
         help="push_off_parameters.json of an earlier run to start from",
     )
+    parser.add_argument("--power-ref", type=float, default=None, metavar="W",
+                        help="the peak cost also bounds the total positive power / W")  # fmt: skip
     parser.add_argument("--tiny", action="store_true", help="the reduced problem of the tests")
     parser.add_argument("--no-replay", action="store_true")
     args = parser.parse_args(argv)
@@ -112,6 +115,8 @@ def main(argv=None):
     for name in ("rotations", "starts", "workers", "max_iterations", "max_evaluations"):
         if not getattr(args, name) > 0:
             parser.error(f"--{name.replace('_', '-')} must be > 0")
+    if args.power_ref is not None and not (math.isfinite(args.power_ref) and args.power_ref > 0):
+        parser.error(f"--power-ref must be a positive power in W, got {args.power_ref}")
     if args.v_z is not None and not args.v_z > 0:
         parser.error("--v-z must be > 0 (an upward take-off)")
     try:
@@ -119,7 +124,8 @@ def main(argv=None):
     except ValueError as err:
         parser.error(f"--start: {err}")
     problem = reduced_problem(cost=args.cost) if args.tiny else default_problem(
-        args.rotations, args.v_z, cost=args.cost, start=start)  # fmt: skip
+        args.rotations, args.v_z, cost=args.cost, start=start,
+        power_ref=args.power_ref)  # fmt: skip
     print(f"push-off program optimisation: {len(problem.parameters)} parameters, goals "
           + ", ".join(f"{g.name} = {g.target:.4g}" for g in problem.goals)
           + f", cost {problem.cost}, solver {args.solver}")  # fmt: skip

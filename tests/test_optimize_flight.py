@@ -150,6 +150,16 @@ def test_script_bad_input_is_one_line_and_exit_2(capsys):
     with pytest.raises(SystemExit) as err:
         main(["--takeoff", "nowhere/motion.npz"])
     assert err.value.code == 2 and "give the motion.npz a study wrote" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as err:
+        main(["--power-limit", "-5"])
+    assert (
+        err.value.code == 2 and "--power-limit must be a positive power" in capsys.readouterr().err
+    )
+    with pytest.raises(SystemExit) as err:
+        main(["--warm-programs", "nowhere.json"])
+    assert err.value.code == 2 and "--warm-programs nowhere.json: no such file" in (
+        capsys.readouterr().err
+    )
 
 
 @pytest.mark.parametrize("grip", [False, True])

@@ -151,6 +151,34 @@ def test_v_z_ref_is_invariant_along_the_flight_parabola():
     assert out.goals["H_back"] == 90.0 and out.goals["v_x"] == -0.5
 
 
+def test_power_term_is_the_total_positive_power_over_its_reference():
+    """power columns: lumbar +3 kW, hip -2 kW (negative: not counted), knee +1 kW at the last
+    sample; ratio to 8 kW = 0.5, and the torques' terms are unchanged by it."""
+    from drakesynth.model.plant import HINGES
+
+    t = np.linspace(0.0, 0.05, 11)
+    rec = _ballistic_record(t)
+    for name, watts in (("lumbar", 3000.0), ("hip", -2000.0), ("knee", 1000.0)):
+        rec.power[:, HINGES.index(name)] = watts * t / t[-1]
+    joints = ("lumbar", "hip", "knee")
+    plain = takeoff_outcome(rec, joints, z_ref=1.0, rho=30.0)
+    out = takeoff_outcome(rec, joints, z_ref=1.0, rho=30.0, power_ref=8000.0)
+    assert "power" not in plain.peaks
+    assert out.peaks["power"] == pytest.approx(0.5)
+    assert 0.5 <= out.soft_peaks["power"] <= 0.5 + math.log(11) / 30.0
+    assert {k: out.peaks[k] for k in joints} == plain.peaks
+
+
+def test_power_reference_joins_the_peak_cost_terms():
+    from drakesynth.optimize.push_off_problem import push_off_problem
+
+    pb = push_off_problem([("contact_time", 0.17, 0.23, 0.02)], {"H_back": 100.0},
+                          power_ref=10000.0)  # fmt: skip
+    assert pb.joints == tuple(MUSCLE_JOINTS) + ("power",) and pb.forward.power_ref == 10000.0
+    with pytest.raises(ValueError, match="power_ref must be a positive power"):
+        push_off_problem([("contact_time", 0.17, 0.23, 0.02)], {"H_back": 100.0}, power_ref=0.0)
+
+
 def test_configure_sets_named_program_parameters():
     from drakesynth.phases.support import PushOffConfig
 
@@ -225,6 +253,7 @@ def test_study_folder_has_figures_replay_and_start(tiny_study):
         (["--rotations", "-1"], "--rotations must be > 0"),
         (["--max-evaluations", "0"], "--max-evaluations must be > 0"),
         (["--v-z", "-3"], "--v-z must be > 0"),
+        (["--power-ref", "nan"], "--power-ref must be a positive power in W"),
     ],
 )
 def test_script_bad_input_exits_2(args, message, capsys, tmp_path):

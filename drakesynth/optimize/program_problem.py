@@ -94,7 +94,7 @@ class ProgramProblem:
     parameters: list[Parameter]
     goals: list[Goal]
     forward: Callable[[dict], Outcome]
-    joints: tuple[str, ...]  # the joints of the cost terms
+    joints: tuple[str, ...]  # the cost's terms: joints (torque ratios), or e.g. "power"
     cost: str = "peak"
     penalty: float = 10.0  # constraint violation (relative units) and cost step at failures
 

@@ -39,6 +39,8 @@ from drakesynth.optimize.program_problem import Goal, Outcome, Parameter, Progra
 G = 9.81
 DICT_FIELDS = ("crouch_posture", "takeoff_posture", "takeoff_rates", "touchdown_rates")
 TIME_FIELDS = ("contact_time", "crouch_fraction", "hold_time")
+#: The peak cost's term of the total positive joint power (push_off_problem's ``power_ref``)
+POWER_TERM = "power"
 #: The showcase's take-off (default PushOffConfig, continuous support phase; measured at the
 #: take-off event): its flight lands four tucked rotations (drakesynth.studies.somersault).
 SHOWCASE_TAKEOFF = dict(rotations=4.0, H_back=120.14, v_z=4.030, z_cm=1.114, v_x=-0.578)
@@ -81,19 +83,22 @@ class PushOffForward:
     rho: float = 30.0  # soft-maximum sharpness (ratio units)
     max_wall: float | None = 300.0
     joints: tuple = field(default=tuple(MUSCLE_JOINTS))
+    power_ref: float | None = None  # W: also the total positive power's ratio to it ("power")
 
     def __call__(self, values: dict) -> Outcome:
         start = time.perf_counter()
         record, took_off, summary = synthesise_push_off(configure(self.base, values), self.max_wall)
         if not took_off:
             return Outcome(ok=False, reason="no take-off within the time or wall budget")
-        out = takeoff_outcome(record, self.joints, self.z_ref, self.rho)
+        out = takeoff_outcome(record, self.joints, self.z_ref, self.rho, self.power_ref)
         out.result, out.wall_time = (record, summary), time.perf_counter() - start
         return out
 
 
-def takeoff_outcome(record, joints, z_ref: float, rho: float) -> Outcome:
-    """Goal quantities at the record's last sample and the torque-ratio terms of ``joints``."""
+def takeoff_outcome(record, joints, z_ref: float, rho: float, power_ref=None) -> Outcome:
+    """Goal quantities at the record's last sample and the torque-ratio terms of ``joints``;
+    given ``power_ref`` [W], also the term "power": the total positive power of ``joints``,
+    sum_j max(0, tau_j qdot_j), over ``power_ref`` (a ratio like the torques')."""
     v_x, _, v_z = record.v_WCcm[-1]
     z = record.p_WCcm[-1, 2]
     vz2 = v_z**2 + 2 * G * (z - z_ref)
@@ -106,12 +111,17 @@ def takeoff_outcome(record, joints, z_ref: float, rho: float) -> Outcome:
     ratio = torque_ratio(tau, joints)
     lower, upper = torque_bounds(joints)
     normalised = tau / np.where(tau >= 0, upper, -lower)
+    soft = {j: soft_peak(ratio[:, k], rho) for k, j in enumerate(joints)}
+    peaks = {j: float(ratio[:, k].max()) for k, j in enumerate(joints)}
+    if power_ref is not None:
+        power = np.clip(record.power[:, idx], 0.0, None).sum(axis=1) / power_ref
+        soft[POWER_TERM], peaks[POWER_TERM] = soft_peak(power, rho), float(power.max())
     return Outcome(
         ok=True,
         goals=dict(H_back=float(record.H_back[-1]), v_x=float(v_x), v_z_ref=float(v_ref),
                    v_z=float(v_z), z_cm=float(z), takeoff_time=float(record.t[-1])),
-        soft_peaks={j: soft_peak(ratio[:, k], rho) for k, j in enumerate(joints)},
-        peaks={j: float(ratio[:, k].max()) for k, j in enumerate(joints)},
+        soft_peaks=soft,
+        peaks=peaks,
         effort=float(np.mean(np.sum(normalised**2, axis=1))),
     )  # fmt: skip
 
@@ -133,12 +143,14 @@ def takeoff_for_rotations(rotations: float, v_z: float | None = None, ref=None) 
 
 
 def push_off_problem(parameters, targets: dict, base=None, cost="peak", tol=0.005,
-                     z_ref=None, max_wall=300.0) -> ProgramProblem:  # fmt: skip
+                     z_ref=None, max_wall=300.0, power_ref=None) -> ProgramProblem:  # fmt: skip
     """A ProgramProblem on the push-off ``base`` (default PushOffConfig()).
 
     ``parameters``: list of (name, lower, upper, scale); the start is the base's value
     (clipped to the bounds).
-    ``targets``: goal name -> target value (H_back, v_x, v_z_ref)."""
+    ``targets``: goal name -> target value (H_back, v_x, v_z_ref).
+    ``power_ref`` [W]: the peak cost also bounds the total positive joint power over it (the
+    term "power"), so the largest ratio to a human bound, torque or power, is minimised."""
     from drakesynth.phases.support import PushOffConfig
 
     base = base or PushOffConfig()
@@ -149,9 +161,12 @@ def push_off_problem(parameters, targets: dict, base=None, cost="peak", tol=0.00
     if unknown:
         raise ValueError(f"unknown take-off goals {sorted(unknown)}; use H_back, v_x, v_z_ref")
     goals = [Goal(n, float(t), tol) for n, t in targets.items()]
+    if power_ref is not None and not (math.isfinite(power_ref) and power_ref > 0):
+        raise ValueError(f"power_ref must be a positive power in W, got {power_ref}")
     forward = PushOffForward(base, z_ref=SHOWCASE_TAKEOFF["z_cm"] if z_ref is None else z_ref,
-                             max_wall=max_wall)  # fmt: skip
-    return ProgramProblem(params, goals, forward, tuple(MUSCLE_JOINTS), cost=cost)
+                             max_wall=max_wall, power_ref=power_ref)  # fmt: skip
+    terms = tuple(MUSCLE_JOINTS) + ((POWER_TERM,) if power_ref is not None else ())
+    return ProgramProblem(params, goals, forward, terms, cost=cost)
 
 
 def start_value(base, name: str) -> float:

@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from drakesynth.optimize.push_off_problem import (
+    POWER_TERM,
     SHOWCASE_TAKEOFF,
     push_off_problem,
     takeoff_for_rotations,
@@ -54,19 +55,20 @@ PARAMETERS_FORMAT = "drakesynth push-off parameters v1"
 
 
 def default_problem(rotations=4.0, v_z=None, cost="peak", parameters=None, max_wall=300.0,
-                    tol=0.01, start=None):  # fmt: skip
+                    tol=0.01, start=None, power_ref=None):  # fmt: skip
     """From the showcase's touchdown: the take-off the flight needs for ``rotations``, each
     goal to ``tol`` (relative; 1 %: a first run at 0.5 % had SLSQP's iterates at -1.0 %
     on H_back while the cost fell, so within its budget only the start met the band).
     ``start``: parameter name -> value to start from (e.g. :func:`load_parameters` of an
-    earlier run); default the showcase's PushOffConfig()."""
+    earlier run); default the showcase's PushOffConfig(). ``power_ref`` [W]: the total
+    positive joint power enters the peak cost as its ratio to it (push_off_problem)."""
     from drakesynth.optimize.push_off_problem import configure
     from drakesynth.phases.support import PushOffConfig
 
     targets = takeoff_for_rotations(rotations, v_z)
     base = configure(PushOffConfig(), start or {})
     return push_off_problem(parameters or DEFAULT_PARAMETERS, targets, base=base, cost=cost,
-                            tol=tol, max_wall=max_wall)  # fmt: skip
+                            tol=tol, max_wall=max_wall, power_ref=power_ref)  # fmt: skip
 
 
 #: The reduced problem of the tests: two knot parameters, one goal (H_back 3 % below the start
@@ -101,7 +103,10 @@ def summary_of(result, problem, extra=None) -> dict:
         goal_targets={g.name: g.target for g in problem.goals},
         goal_tolerance_rel={g.name: g.tol for g in problem.goals},
         goal_errors_rel=result.goal_errors, constraint_violation_rel=worst,
-        peak_torque_ratio=result.peaks, start_peak_torque_ratio=result.start_peaks,
+        peak_torque_ratio={k: v for k, v in result.peaks.items() if k != POWER_TERM},
+        start_peak_torque_ratio={k: v for k, v in result.start_peaks.items() if k != POWER_TERM},
+        peak_power_ratio=result.peaks.get(POWER_TERM),
+        power_ref_w=getattr(problem.forward, "power_ref", None),
         parameters=result.values, start_parameters=result.start_values,
         bounds={p.name: [p.lower, p.upper] for p in problem.parameters},
         showcase_takeoff=SHOWCASE_TAKEOFF,
@@ -144,7 +149,8 @@ def write_study(out_dir, result, problem, summary: dict, replay=True, progress=N
                       figures=False, replay=False)  # fmt: skip
         (stage / "start" / "figures").mkdir()
         save_figure("fig6_stick_sequence", start, stage / "start" / "figures")
-        save(fig_torques_against_maxima(start, record, problem.joints),
+        hinges = [j for j in problem.joints if j != POWER_TERM]
+        save(fig_torques_against_maxima(start, record, hinges),
              stage / "figures" / "opt_torques_vs_maxima")  # fmt: skip
         save(
             fig_cost_history(result.history, problem.goals), stage / "figures" / "opt_cost_history"
@@ -167,11 +173,15 @@ def _swap_in(stage: Path, out_dir: Path) -> None:
 
 def save_parameters(path, result, problem) -> Path:
     """The found parameters (names as in drakesynth.optimize.push_off_problem.configure)."""
+    power_ref = getattr(problem.forward, "power_ref", None)
     data = dict(
         format=PARAMETERS_FORMAT, parameters=result.values, target_reached=result.target_reached,
         goals={g.name: g.target for g in problem.goals}, cost_kind=problem.cost,
-        cost=result.cost, peak_torque_ratio=result.peaks, solver=result.solver,
-        regenerate="python systems/optimize_push_off.py --out <folder>",
+        cost=result.cost, solver=result.solver,
+        peak_torque_ratio={k: v for k, v in result.peaks.items() if k != POWER_TERM},
+        peak_power_ratio=result.peaks.get(POWER_TERM), power_ref_w=power_ref,
+        regenerate="python systems/optimize_push_off.py --out <folder>"
+        + (f" --power-ref {power_ref:g}" if power_ref is not None else ""),
     )  # fmt: skip
     Path(path).write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
     return Path(path)
