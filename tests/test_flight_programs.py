@@ -117,3 +117,7 @@ def test_a_synthesis_past_the_torque_scale_does_not_agree():
     assert not agrees({**check, "peak_ratio_synthesis": 17.1}, torque_scale=1.5)
     assert not agrees({**check, "rotations_synthesis": 3.98}, torque_scale=2.5)
     assert not agrees({**check, "com_difference_m": 0.03}, torque_scale=2.5)
+    # the power limit likewise: bounded at the knots, the synthesis may pass it by TORQUE_TOL
+    check["peak_power_synthesis_w"] = 10900.0
+    assert agrees(check, torque_scale=2.5, power_limit_w=10000.0)
+    assert not agrees(check, torque_scale=2.5, power_limit_w=9000.0)

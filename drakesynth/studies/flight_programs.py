@@ -249,25 +249,31 @@ def synthesis_agreement(plants, sol, takeoff_state) -> dict:
 TORQUE_TOL = 1.1
 
 
-def agrees(check: dict, rotations_tol=0.01, com_tol=0.02, torque_scale=None) -> bool:
+def agrees(check: dict, rotations_tol=0.01, com_tol=0.02, torque_scale=None,
+           power_limit_w=None) -> bool:  # fmt: skip
     """Whether a :func:`synthesis_agreement` is within ``rotations_tol`` and ``com_tol`` [m]
-    and, given the OCP's ``torque_scale``, its synthesised peak ratio within TORQUE_TOL of it."""
+    and, given the OCP's ``torque_scale`` (``power_limit_w``, W), its synthesised peak ratio
+    (peak total positive power) within TORQUE_TOL of it (the OCP bounds both at its knots
+    only)."""
     torques = torque_scale is None or check["peak_ratio_synthesis"] <= TORQUE_TOL * torque_scale
+    power = power_limit_w is None or check["peak_power_synthesis_w"] <= TORQUE_TOL * power_limit_w
     return (abs(check["rotations_ocp"] - check["rotations_synthesis"]) <= rotations_tol
-            and check["com_difference_m"] <= com_tol and torques)  # fmt: skip
+            and check["com_difference_m"] <= com_tol and torques and power)  # fmt: skip
 
 
 def save_solution_programs(path, plants, sol, takeoff_state, info: dict) -> dict:
     """Writes a FlightSolution's programs and grip (write_programs) only if its knots keep the
     flight's invariants (drakesynth.optimize.flight_check) and the synthesis of its programs
-    lands where the solution does, within the torque scale ``info["torque_scale"]`` (if
-    given) and TORQUE_TOL (:func:`synthesis_agreement`); returns both checks and ``saved``."""
+    lands where the solution does, within the torque scale ``info["torque_scale"]`` and the
+    power limit ``info["power_limit_w"]`` (if given) and TORQUE_TOL (:func:`agrees`); returns
+    both checks and ``saved``."""
     from drakesynth.optimize.flight_check import invariant_violation, keeps_invariants
 
     check = dict(invariant_violation(plants.plant, sol.t, sol.q, sol.v))
     check.update(synthesis_agreement(plants, sol, takeoff_state))
     check["saved"] = bool(keeps_invariants(check)
-                          and agrees(check, torque_scale=info.get("torque_scale")))  # fmt: skip
+                          and agrees(check, torque_scale=info.get("torque_scale"),
+                                     power_limit_w=info.get("power_limit_w")))  # fmt: skip
     if check["saved"]:
         write_programs(path, programs_from_solution(plants, sol), takeoff_state,
                        {**info, "checks": check}, grip_from_solution(sol))  # fmt: skip
