@@ -64,11 +64,11 @@ def run(args, meshcat=None, progress=print) -> dict:
     )
     run = None
     if args.warm_programs is not None:  # an earlier solution's synthesis as the warm start
-        run = programs_flight(x0, t0, args.rotations, args.warm_programs)
-        if run is None:
+        run = programs_flight(x0, t0, args.rotations, args.warm_programs, (math.inf, math.inf))
+        if run is None:  # programs from any take-off start from this one's angles and rates
             raise StudyError(
-                f"--warm-programs {args.warm_programs}: its programs are for another take-off "
-                "or number of rotations; give the file solved for this one"
+                f"--warm-programs {args.warm_programs}: its programs land another number of "
+                "rotations or another model's; give a file solved for --rotations"
             )
 
     def save(sol, plants, info):  # written only when the physics checks pass
@@ -156,7 +156,7 @@ def main(argv=None):
         help="bound the total positive joint power at every knot [W]",
     )
     p.add_argument("--warm-programs", type=Path, metavar="FILE", help="warm start: the synthesis"
-                   " of a flight-programs file's programs (solved for this take-off)")  # fmt: skip
+                   " of a flight-programs file's programs, started from this take-off")  # fmt: skip
     p.add_argument("--horizon", type=float, help="short horizon [s] instead of the landing")
     p.add_argument("--landing-tolerance", type=float, default=0.3, help="rad per hinge")
     p.add_argument("--upright-tolerance", type=float, default=10.0, help="deg")

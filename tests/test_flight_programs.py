@@ -121,3 +121,25 @@ def test_a_synthesis_past_the_torque_scale_does_not_agree():
     check["peak_power_synthesis_w"] = 10900.0
     assert agrees(check, torque_scale=2.5, power_limit_w=10000.0)
     assert not agrees(check, torque_scale=2.5, power_limit_w=9000.0)
+
+
+def test_a_warm_start_flies_the_file_from_another_take_off():
+    """programs_flight: the packaged programs flown by the synthesis from their own take-off
+    land their 4 rotations; from a take-off 0.3 rad/s off on the knee (outside TAKEOFF_TOL)
+    only with tol = (inf, inf), each program then starting from that take-off's knee rate."""
+    from drakesynth.phases.flight_state import pelvis_angle
+    from drakesynth.studies.flight_programs import programs_flight
+
+    _, x, info = read_programs(SHOWCASE_FILE)
+    setup = make_plant(platform=False)
+    plant, human = setup.plant, setup.human
+    nq = plant.num_positions()
+    run = programs_flight(x, 0.0, info["rotations"])
+    phi = pelvis_angle(np.vstack([x[:nq], run.landing_state[:nq]]), plant, human)
+    assert (phi[1] - phi[0]) / (2 * np.pi) == pytest.approx(4.0, abs=0.05)
+    other = x.copy()
+    other[nq + plant.GetJointByName("knee", human).velocity_start()] += 0.3
+    assert programs_flight(other, 0.0, 4.0) is None
+    assert programs_flight(x, 0.0, 3.0, tol=(np.inf, np.inf)) is None  # another goal
+    warm = programs_flight(other, 0.0, 4.0, tol=(np.inf, np.inf))
+    np.testing.assert_allclose(warm.samples_x[0], other)

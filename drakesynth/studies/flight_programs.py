@@ -154,13 +154,14 @@ def matching_programs(takeoff_state, rotations, path=SHOWCASE_FILE, tol=TAKEOFF_
     return {n: started_from(p, *_hinge_state(x_to, n)) for n, p in programs.items()}
 
 
-def programs_flight(takeoff_state, t0, rotations, path=SHOWCASE_FILE):
+def programs_flight(takeoff_state, t0, rotations, path=SHOWCASE_FILE, tol=TAKEOFF_TOL):
     """The recorded eq. (8) flight of a flight-programs file's programs and grip from the
     16-DoF ``takeoff_state`` at ``t0`` (a warm start for the flight optimisation from an
-    earlier solution); None when the file is not for this take-off (:func:`matching_programs`)."""
+    earlier solution; a warm start may come from another take-off: ``tol`` = (inf, inf));
+    None when the file is not for this take-off and goal (:func:`matching_programs`)."""
     from drakesynth.phases.flight import FlightConfig, simulate_flight
 
-    programs = matching_programs(takeoff_state, rotations, path)
+    programs = matching_programs(takeoff_state, rotations, path, tol)
     if programs is None:
         return None
     config = FlightConfig(rotations=rotations, trajectory=programs, arch_relax=ARCH_RELAX,
