@@ -61,6 +61,7 @@ def run(args, meshcat=None, progress=print) -> dict:
         max_iterations=args.max_iterations,
         refinements=args.refinements,
         power_limit_w=args.power_limit,
+        range_margin=args.range_margin,
     )
     run = None
     if args.warm_programs is not None:  # an earlier solution's synthesis as the warm start
@@ -140,6 +141,8 @@ def main(argv=None):
         action="store_true",
         help="bound every hinge to its range of motion (drakesynth.model.joint_ranges)",
     )
+    p.add_argument("--range-margin", type=float, default=0.0, metavar="RAD",
+                   help="keep the knots this far inside each hinge's range")  # fmt: skip
     p.add_argument("--max-iterations", type=int, default=500)
     p.add_argument("--refinements", type=int, default=2,
                    help="a failed stage is retried after one at the geometric mean of its scale "

@@ -90,6 +90,9 @@ class FlightOcpConfig:
     # did not converge on the short-horizon test problem in 500 iterations although no range is
     # active at the solution found without them (an interior-point/L-BFGS difficulty not solved).
     anatomical_ranges: bool = False
+    # rad taken off each finite hinge range at the knots: the programs through the knots
+    # (quintics) pass a bound the knots sit on by up to 0.03 rad between them (measured)
+    range_margin: float = 0.0
     # bound on the total positive joint power sum_j max(0, tau_j qdot_j) [W] at every knot
     # (drakesynth.optimize.flight_constraints.add_power_bound); None: unbounded
     power_limit_w: float | None = None
@@ -105,6 +108,8 @@ class FlightOcpConfig:
             raise ValueError(
                 f"power_limit_w must be a positive power in W, got {self.power_limit_w}"
             )
+        if not (math.isfinite(self.range_margin) and 0.0 <= self.range_margin < 0.2):
+            raise ValueError(f"range_margin must be in [0, 0.2) rad, got {self.range_margin}")
         if self.refinements < 0:
             raise ValueError(f"FlightOcpConfig.refinements must be >= 0, got {self.refinements}")
         if self.solver not in ("snopt", "ipopt"):

@@ -200,6 +200,7 @@ class FlightOcp(FlightOcpSolve):
             "take-off v"
         )
         lo_q, hi_q = joint_ranges(plant, config.anatomical_ranges)
+        lo_q, hi_q = lo_q + config.range_margin, hi_q - config.range_margin  # inf stays inf
         # a take-off outside a range widens it to the take-off value (the given state must
         # stay feasible; inconsistent bounds on q[0] made IPOPT step to NaN, measured)
         lo_q, hi_q = np.minimum(lo_q, x0[:nq]), np.maximum(hi_q, x0[:nq])
