@@ -352,3 +352,28 @@ def test_power_limit_holds_the_total_positive_power_at_every_knot(short_flight):
     assert bounded.check["dynamics_rel_knots"] <= 1e-6
     with pytest.raises(ValueError, match="power_limit_w must be a positive power"):
         FlightOcpConfig(power_limit_w=-1.0)
+
+
+def test_range_margin_moves_every_finite_hinge_bound_inwards(short_flight):
+    from drakesynth.optimize.flight_ocp import FlightOcp
+
+    x0, run = short_flight
+    plants = make_flight_plants()
+    guess = guess_from_run(plants, run)
+    lo, hi = joint_ranges(plants.plant, anatomical=True)
+    bounds = {}
+    for margin in (0.0, 0.03):
+        config = FlightOcpConfig(knots=5, anatomical_ranges=True, range_margin=margin)
+        ocp = FlightOcp(plants, plants.to_flight(x0), FlightGoal(rotations=1), config, guess)
+        (box,) = [b for b in ocp.prog.bounding_box_constraints()
+                  if b.evaluator().get_description() == "joint range@2"]  # fmt: skip
+        bounds[margin] = box.evaluator().lower_bound(), box.evaluator().upper_bound()
+    q0 = plants.to_flight(x0)[: plants.plant.num_positions()]
+    inside = np.isfinite(lo) & (lo + 0.03 <= q0) & (q0 <= hi - 0.03)  # not widened to q0
+    assert inside.sum() >= 6
+    np.testing.assert_allclose(bounds[0.03][0][inside], lo[inside] + 0.03)
+    np.testing.assert_allclose(bounds[0.03][1][inside], hi[inside] - 0.03)
+    np.testing.assert_allclose(bounds[0.0][0][inside], lo[inside])
+    assert np.isinf(bounds[0.03][0][~np.isfinite(lo)]).all()  # the base stays free
+    with pytest.raises(ValueError, match="range_margin must be in"):
+        FlightOcpConfig(range_margin=-0.1)
