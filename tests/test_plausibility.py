@@ -50,6 +50,27 @@ def test_total_positive_power_against_the_whole_body_figure_and_evenness():
     assert any("joint power" in line for line in report_lines(report))
 
 
+def test_total_positive_power_by_phase():
+    tau, power = samples(4)
+    k, s, a = HINGES.index("knee"), HINGES.index("shoulder"), HINGES.index("tarsometatarsal")
+    power[0, k], power[1, s], power[2, k], power[3, k] = 2000.0, 500.0, 800.0, -900.0
+    power[:, a] = 1e5  # an arch hinge: not a muscle, not counted
+    support = np.array([True, True, False, False])
+    report = plausibility_report(tau, power, HINGES, mass=65.0,
+                                 phases={"support": support, "flight": ~support})  # fmt: skip
+    by = report["power"]["by_phase"]
+    assert by["support"] == {"peak_total_positive_W": 2000.0, "mean_total_positive_W": 1250.0}
+    assert by["flight"] == {"peak_total_positive_W": 800.0, "mean_total_positive_W": 400.0}
+    assert "by phase: support peak 2000 W (mean 1250), flight peak 800 W" in "\n".join(
+        report_lines(report)
+    )
+    # a mask picks the report's samples; the phases stay masks over all samples
+    masked = plausibility_report(tau, power, HINGES, 65.0, mask=~support,
+                                 phases={"support": support})  # fmt: skip
+    assert masked["power"]["by_phase"]["support"]["peak_total_positive_W"] == 2000.0
+    assert masked["power"]["peak_total_positive_W"] == 800.0
+
+
 def test_angles_against_the_anatomical_ranges():
     from drakesynth.model.joint_ranges import ANATOMICAL_RANGES
 

@@ -42,16 +42,25 @@ def plausibility_report(
     max_share: float = 0.4,
     q=None,
     q_names=None,
+    phases=None,
 ) -> dict:
     """The report over the samples ``mask`` (all when None) of tau, power (N x len(names))
-    and, when given, the coordinates ``q`` (N x len(q_names))."""
+    and, when given, the coordinates ``q`` (N x len(q_names)). ``phases`` (name -> sample
+    mask over all samples) adds each phase's peak and mean total positive power
+    (``power["by_phase"]``)."""
     tau, power = np.asarray(tau, float), np.asarray(power, float)
+    names = [n for n in tau_names if n in MUSCLE_JOINTS]
+    cols = [list(tau_names).index(n) for n in names]
+    every = np.clip(power[:, cols], 0.0, None).sum(axis=1)  # all samples: the phases' masks
+    by_phase = {
+        name: {"peak_total_positive_W": float(every[m].max(initial=0.0)),
+               "mean_total_positive_W": float(every[m].mean()) if m.any() else 0.0}
+        for name, m in ((n, np.asarray(m, bool)) for n, m in (phases or {}).items())
+    }  # fmt: skip
     if mask is not None:
         tau, power = tau[mask], power[mask]
     angles = None if q is None else angle_report(q if mask is None else np.asarray(q)[mask],
                                                  q_names)  # fmt: skip
-    names = [n for n in tau_names if n in MUSCLE_JOINTS]
-    cols = [list(tau_names).index(n) for n in names]
     ratio = torque_ratio(tau[:, cols], names)
     torques = {}
     for k, name in enumerate(names):
@@ -85,6 +94,7 @@ def plausibility_report(
             "mean_shares": {n: float(shares[k]) for k, n in enumerate(names)},
             "largest_share": float(shares.max(initial=0.0)),
             "uneven": bool(shares.max(initial=0.0) > max_share),
+            "by_phase": by_phase,
         },
         "flags": [
             f"{n} torque {t['peak_ratio']:.2f}x its published maximum"
@@ -145,6 +155,10 @@ def report_lines(report: dict) -> list[str]:
         f"published whole-body {p['published_whole_body_peak_W']:.0f} W; largest share of the "
         f"mean power {100 * p['largest_share']:.0f} %"
     )
+    if p.get("by_phase"):
+        lines.append("  by phase: " + ", ".join(
+            f"{n} peak {v['peak_total_positive_W']:.0f} W (mean {v['mean_total_positive_W']:.0f})"
+            for n, v in p["by_phase"].items()))  # fmt: skip
     for name, a in (report.get("angles") or {}).items():
         mark = f"EXCEEDS by {a['beyond_rad']:.2f} rad" if a["exceeded"] else "within"
         lo, hi = a["range_rad"]

@@ -196,7 +196,13 @@ def summarize(record, support, flight, t_open, trials, setup, timings) -> dict:
         # is the driver that would).
         "switched_off": [],
         "plausibility": plausibility_report(
-            record.tau, record.power, record.tau_names, mass, q=record.q, q_names=record.q_names
+            record.tau,
+            record.power,
+            record.tau_names,
+            mass,
+            q=record.q,
+            q_names=record.q_names,
+            phases={p: record.phase_mask(p) for p in ("support", "flight")},
         ),
         "tumbling_ranges": tumbling_report(
             support.summary["v_cm_touchdown"],
