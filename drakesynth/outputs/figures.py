@@ -228,6 +228,9 @@ FIGURES = {
     "fig10_joint_power": fig_joint_power,
     "fig11_grip_force": fig_grip_force,
 }
+#: zlib's fastest level for the PNGs: a third less time to save them than the default level 6,
+#: files 13 % larger (measured on the showcase's fig4, fig6, fig9)
+PNG_OPTIONS = {"compress_level": 1}
 #: Margins of every figure [inches]: fixed, so that no layout pass redraws the figure before
 #: it is saved (tight_layout cost about a fifth of the writing).
 MARGINS_IN = dict(left=0.95, right=0.2, top=0.4, bottom=0.55, between=0.25)
@@ -252,7 +255,7 @@ def save_figure(name: str, record: MotionRecord, out_dir, plant=None, context=No
     paths = [out_dir / f"{name}.png", out_dir / f"{name}.pdf"]
     try:
         _fix_margins(fig)
-        fig.savefig(paths[0], dpi=150)
+        fig.savefig(paths[0], dpi=150, pil_kwargs=PNG_OPTIONS)
         fig.savefig(paths[1])
     finally:
         plt.close(fig)
