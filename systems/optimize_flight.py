@@ -17,28 +17,14 @@ from __future__ import annotations
 
 import argparse
 import math
-import shutil
-import tempfile
 from pathlib import Path
 
 from drakesynth.errors import StudyError, exit_on_study_error
 from drakesynth.model.torque_limits import peak_torque_ratio
 from drakesynth.optimize.flight_costs import COSTS
 from drakesynth.optimize.flight_ocp import FlightGoal, FlightInfeasible, FlightOcpConfig
-from drakesynth.optimize.flight_report import (
-    fig_cost_history,
-    fig_torque_comparison,
-    flight_summary,
-    save_figure,
-    solution_record,
-)
-from drakesynth.optimize.flight_study import (
-    CONTINUATION,
-    optimise_flight,
-    synthesised_muscle_torques,
-    takeoff_state,
-)
-from drakesynth.outputs.results import write_results
+from drakesynth.optimize.flight_report import flight_summary, solution_record, write_flight_study
+from drakesynth.optimize.flight_study import CONTINUATION, optimise_flight, takeoff_state
 from drakesynth.studies.flight_programs import programs_flight, save_solution_programs
 
 
@@ -102,25 +88,7 @@ def run(args, meshcat=None, progress=print) -> dict:
     if args.save_programs:  # the flight's programs for the synthesis (the showcase's data file)
         keys = ("solver", "status", "torque_scale", "rotations", "peak_torque_ratio_optimised")
         save(sol, plants, {**{k: summary[k] for k in keys}, "power_limit_w": args.power_limit})
-    out = Path(args.out).absolute()
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        write_results(stage / "run", record, summary, replay=not args.no_replay)
-        names = list(plants.tau_names)
-        syn = synthesised_muscle_torques(study.run, names)
-        fig = fig_torque_comparison(
-            names, study.run.samples_t, syn, sol.t, sol.u, config.torque_scale
-        )
-        save_figure(fig, stage / "run" / "figures", "torques_synthesised_vs_optimised")
-        label = f"{config.solver} objective ({config.cost}, x {config.cost_weight:g})"
-        save_figure(fig_cost_history(sol.history, label), stage / "run" / "figures", "cost")
-        old = out.with_name(f".{out.name}.old")
-        if out.exists():
-            out.rename(old)
-        (stage / "run").rename(out)
-        shutil.rmtree(old, ignore_errors=True)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
+    write_flight_study(args.out, study, record, summary, replay=not args.no_replay)
     return summary
 
 

@@ -8,6 +8,9 @@ phase "flight", so drakesynth.outputs.results writes it as it writes the synthes
 from __future__ import annotations
 
 import math
+import shutil
+import tempfile
+from pathlib import Path
 
 import numpy as np
 
@@ -107,3 +110,34 @@ def save_figure(fig, folder, stem) -> list:
         fig.savefig(p, dpi=120)
     plt.close(fig)
     return paths
+
+
+def write_flight_study(out, study, record, summary, replay=True) -> Path:
+    """Writes a FlightStudy into the folder ``out`` whole or not at all: the main job's files
+    and figures (drakesynth.outputs.results.write_results) of ``record`` and ``summary``, the
+    synthesised against the optimised torques and the objective over the iterations; an
+    existing ``out`` is replaced only once everything is written."""
+    from drakesynth.optimize.flight_study import synthesised_muscle_torques
+    from drakesynth.outputs.results import write_results
+
+    sol, config = study.solution, study.ocp.config
+    out = Path(out).absolute()
+    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
+    try:
+        write_results(stage / "run", record, summary, replay=replay)
+        names = list(study.plants.tau_names)
+        syn = synthesised_muscle_torques(study.run, names)
+        fig = fig_torque_comparison(
+            names, study.run.samples_t, syn, sol.t, sol.u, config.torque_scale
+        )
+        save_figure(fig, stage / "run" / "figures", "torques_synthesised_vs_optimised")
+        label = f"{config.solver} objective ({config.cost}, x {config.cost_weight:g})"
+        save_figure(fig_cost_history(sol.history, label), stage / "run" / "figures", "cost")
+        old = out.with_name(f".{out.name}.old")
+        if out.exists():
+            out.rename(old)
+        (stage / "run").rename(out)
+        shutil.rmtree(old, ignore_errors=True)
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+    return out
