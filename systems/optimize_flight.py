@@ -47,6 +47,7 @@ def run(args, meshcat=None, progress=print) -> dict:
         max_iterations=args.max_iterations,
         refinements=args.refinements,
         power_limit_w=args.power_limit,
+        power_continuation=tuple(args.power_continuation),
         range_margin=args.range_margin,
     )
     run = None
@@ -64,26 +65,26 @@ def run(args, meshcat=None, progress=print) -> dict:
             progress(f"  the {info['torque_scale']:g} x solution fails the invariant or the "
                      f"synthesis check ({check}): its programs are not saved")  # fmt: skip
 
-    def keep_stage(scale, sol, plants):  # the lowest scale solved so far, if the next fails
+    def keep_stage(stage, sol, plants):  # the lowest stage solved so far, if the next fails
         if args.save_programs:
-            save(sol, plants, dict(solver=config.solver, status=sol.status, torque_scale=scale,
-                                   rotations=args.rotations, note="continuation stage",
-                                   power_limit_w=args.power_limit,
+            save(sol, plants, dict(solver=config.solver, status=sol.status,
+                                   torque_scale=stage.torque_scale, rotations=args.rotations,
+                                   note="continuation stage", power_limit_w=stage.power_limit_w,
                                    peak_torque_ratio_optimised=peak_torque_ratio(
                                        sol.u, list(plants.tau_names))))  # fmt: skip
 
     study = optimise_flight(x0, t0, goal, config, t_open=args.t_open, progress=progress,
                             on_stage=keep_stage, run=run)  # fmt: skip
     sol, plants = study.solution, study.plants
-    total = sum(w for *_, w in study.stages)
+    total = sum(s[3] for s in study.stages)
     progress(f"{sol.status} after {sol.iterations} iterations, {sol.wall_time:.1f} s "
              f"({len(study.stages)} solves, {total:.1f} s in all)")  # fmt: skip
     record = solution_record(plants, sol, study.check["arch_weld_torque_samples"])
+    columns = ("torque_scale", "status", "iterations", "wall_time_s", "power_limit_w")
     summary = flight_summary(
         plants, study.ocp, sol, study.check, study.costs, study.guess_costs, study.guess_tau,
         {"synthesis_time_s": study.synthesis_time, "takeoff_time_s": t0, "solve_time_total_s":
-         total, "solves": [dict(zip(("torque_scale", "status", "iterations", "wall_time_s"), s,
-                                    strict=True)) for s in study.stages]},
+         total, "solves": [dict(zip(columns, s, strict=True)) for s in study.stages]},
     )  # fmt: skip
     if args.save_programs:  # the flight's programs for the synthesis (the showcase's data file)
         keys = ("solver", "status", "torque_scale", "rotations", "peak_torque_ratio_optimised")
@@ -126,6 +127,8 @@ def main(argv=None):
         metavar="W",
         help="bound the total positive joint power at every knot [W]",
     )
+    p.add_argument("--power-continuation", type=float, nargs="*", default=[], metavar="W",
+                   help="power limits solved first, largest first, at the first scale")  # fmt: skip
     p.add_argument("--warm-programs", type=Path, metavar="FILE", help="warm start: the synthesis"
                    " of a flight-programs file's programs, started from this take-off")  # fmt: skip
     p.add_argument("--horizon", type=float, help="short horizon [s] instead of the landing")

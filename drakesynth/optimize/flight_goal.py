@@ -96,6 +96,10 @@ class FlightOcpConfig:
     # bound on the total positive joint power sum_j max(0, tau_j qdot_j) [W] at every knot
     # (drakesynth.optimize.flight_constraints.add_power_bound); None: unbounded
     power_limit_w: float | None = None
+    # power limits [W] solved first, largest first, each above power_limit_w, at the first
+    # torque scale (the continuation's first, else torque_scale); each solution the next
+    # one's guess (continuation on the power bound)
+    power_continuation: tuple = ()
 
     def __post_init__(self):
         if self.knots < 3:
@@ -110,6 +114,17 @@ class FlightOcpConfig:
             )
         if not (math.isfinite(self.range_margin) and 0.0 <= self.range_margin < 0.2):
             raise ValueError(f"range_margin must be in [0, 0.2) rad, got {self.range_margin}")
+        powers = tuple(float(p) for p in self.power_continuation)
+        if powers and (
+            self.power_limit_w is None
+            or list(powers) != sorted(powers, reverse=True)
+            or not all(math.isfinite(p) and p > self.power_limit_w for p in powers)
+        ):
+            raise ValueError(
+                "power_continuation must list power limits above power_limit_w, largest first, "
+                f"got {self.power_continuation} with power_limit_w {self.power_limit_w}"
+            )  # fmt: skip
+        self.power_continuation = powers
         if self.refinements < 0:
             raise ValueError(f"FlightOcpConfig.refinements must be >= 0, got {self.refinements}")
         if self.solver not in ("snopt", "ipopt"):

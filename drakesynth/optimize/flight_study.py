@@ -53,8 +53,8 @@ class FlightStudy:
     guess_costs: dict  # the warm start (synthesis) on the same knots
     guess_tau: np.ndarray  # synthesised muscular torques on the knots
     synthesis_time: float
-    #: (torque scale, status, iterations, wall time [s]) of every solve, the continuation's
-    #: stages first, the final one last
+    #: (torque scale, status, iterations, wall time [s], power limit [W] or None) of every
+    #: solve, the continuation's stages first, the final one last
     stages: list = field(default_factory=list)
 
 
@@ -109,8 +109,11 @@ def optimise_flight(
     on_stage=None,
 ) -> FlightStudy:
     """Solves the flight from take-off state ``x0_full`` (16-DoF, nq + nv) at ``t0``.
-    ``on_stage(scale, solution, plants)`` is called after each continuation stage solved (so
-    a caller keeps the lowest scale reached when a later stage fails)."""
+    The stages: ``config.power_continuation``'s power limits at the first torque scale (the
+    continuation's first, else torque_scale), then the torque continuation at
+    ``config.power_limit_w``, then ``config`` itself. ``on_stage(stage, solution, plants)``
+    (``stage`` the stage's FlightOcpConfig) is called after each stage before the last one
+    solved (so a caller keeps the lowest stage reached when a later one fails)."""
     start = time.perf_counter()
     flight = flight or FlightConfig(rotations=goal.rotations, platform_height=goal.platform_height)
     if run is None:
@@ -128,37 +131,40 @@ def optimise_flight(
         duration = goal.horizon or float(guess.t[-1] - guess.t[0])
         guess = naive_guess(plants, x0, duration, goal.rotations, config.knots)
         guess.t = guess.t + reference.t[0]
-    stages, pending, last, refined = [], list(config.continuation) + [None], None, 0
+    first = config.continuation[0] if config.continuation else config.torque_scale
+    pending = ([dict(torque_scale=first, power_limit_w=p) for p in config.power_continuation]
+               + [dict(torque_scale=c) for c in config.continuation] + [None])  # fmt: skip
+    stages, last, refined = [], None, 0
     while pending:  # each stage's solution is the next one's guess; None: the final solve
-        scale = pending[0]
-        stage = config if scale is None else dataclasses.replace(
-            config, torque_scale=scale, continuation=())  # fmt: skip
+        item = pending[0]
+        stage = config if item is None else dataclasses.replace(
+            config, continuation=(), power_continuation=(), **item)  # fmt: skip
         ocp = FlightOcp(plants, x0, goal, stage, guess)
         if progress:
-            progress(f"continuation: solving at {stage.torque_scale:.3g} x the published maxima ..."
-                     if scale is not None else
+            progress(f"continuation: solving at {stage.torque_scale:.3g} x the published maxima"
+                     f"{_power(stage)} ..." if item is not None else
                      f"solving with {config.solver}: {config.knots} knots, "
                      f"{ocp.prog.num_vars()} variables, cost {config.cost!r}, warm start "
                      f"{'synthesis' if warm_start else 'naive'}")  # fmt: skip
         try:
             sol = ocp.solve(progress=progress)
         except FlightInfeasible as err:
-            between = refined_scale(last, stage.torque_scale, refined, config.refinements)
+            between = refined_stage(last, stage, refined, config.refinements)
             if between is None or err.status.startswith("empty bounds"):
                 err.stages, err.reached = stages, (guess if stages else None)
                 raise
             if progress:
-                progress(f"continuation: {stage.torque_scale:.3g} x not solved ({err.status}); "
-                         f"solving {between:.3g} x first")  # fmt: skip
+                progress(f"continuation: {_label(stage)} not solved ({err.status}); solving "
+                         f"{_label(dataclasses.replace(stage, **between))} first")  # fmt: skip
             pending.insert(0, between)
             refined += 1
             continue
         pending.pop(0)
-        last, refined = stage.torque_scale, 0
-        if scale is not None:
-            stages.append((scale, sol.status, sol.iterations, sol.wall_time))
+        last, refined = stage, 0
+        if item is not None:
+            stages.append(_stage_row(stage, sol))
             if on_stage is not None:
-                on_stage(scale, sol, plants)
+                on_stage(stage, sol, plants)
         guess = Guess(sol.t, sol.q, sol.v, sol.a, sol.u)
     check = check_against_plant(plants, sol)
     act = plants.actuated_v
@@ -168,8 +174,38 @@ def optimise_flight(
     )
     return FlightStudy(
         plants, run, ocp, sol, check, costs, guess_costs, reference.u, synthesis_time,
-        stages + [(config.torque_scale, sol.status, sol.iterations, sol.wall_time)],
+        stages + [_stage_row(config, sol)],
     )  # fmt: skip
+
+
+def _power(stage) -> str:
+    limit = stage.power_limit_w
+    return "" if limit is None else f", total positive power <= {limit:.0f} W"
+
+
+def _label(stage) -> str:
+    return f"{stage.torque_scale:.3g} x{_power(stage)}"
+
+
+def _stage_row(stage, sol) -> tuple:
+    return (stage.torque_scale, sol.status, sol.iterations, sol.wall_time, stage.power_limit_w)
+
+
+def refined_stage(last, failed, refined: int, refinements: int) -> dict | None:
+    """The stage (torque_scale and power_limit_w) to solve before retrying the stage config
+    ``failed`` after ``last`` (the last one solved, None if none): the geometric mean of
+    their torque scales (:func:`refined_scale`), or, between stages at one torque scale, of
+    their power limits; None when no step is left."""
+    if last is None:
+        return None
+    scale = refined_scale(last.torque_scale, failed.torque_scale, refined, refinements)
+    if scale is not None:
+        return dict(torque_scale=scale, power_limit_w=failed.power_limit_w)
+    p0, p1 = last.power_limit_w, failed.power_limit_w
+    if p0 is None or p1 is None or not math.isclose(last.torque_scale, failed.torque_scale):
+        return None
+    power = refined_scale(p0, p1, refined, refinements)
+    return None if power is None else dict(torque_scale=failed.torque_scale, power_limit_w=power)
 
 
 def refined_scale(solved, failed, refined: int, refinements: int):

@@ -86,8 +86,8 @@ def flight_limit(x0, t0: float, rotations: float, config: LimitConfig, progress=
     begin = time.perf_counter()
     lowest = {}  # the lowest scale's solution, kept if a later stage fails (see run())
 
-    def keep(scale, sol, plants):
-        lowest.update(scale=scale, solution=sol, plants=plants)
+    def keep(stage, sol, plants):
+        lowest.update(scale=stage.torque_scale, solution=sol, plants=plants)
 
     try:
         study = optimise_flight(x0, t0, goal, ocp, progress=progress, on_stage=keep)
