@@ -156,6 +156,11 @@ def test_script_bad_input_is_one_line_and_exit_2(capsys):
         err.value.code == 2 and "--power-limit must be a positive power" in capsys.readouterr().err
     )
     with pytest.raises(SystemExit) as err:
+        main(["--vz", "6", "--power-limit", "9000", "--power-continuation", "5000"])
+    assert err.value.code == 2 and "power_continuation must list power limits above" in (
+        capsys.readouterr().err
+    )
+    with pytest.raises(SystemExit) as err:
         main(["--warm-programs", "nowhere.json"])
     assert err.value.code == 2 and "--warm-programs nowhere.json: no such file" in (
         capsys.readouterr().err
@@ -352,6 +357,40 @@ def test_power_limit_holds_the_total_positive_power_at_every_knot(short_flight):
     assert bounded.check["dynamics_rel_knots"] <= 1e-6
     with pytest.raises(ValueError, match="power_limit_w must be a positive power"):
         FlightOcpConfig(power_limit_w=-1.0)
+    # the same limit reached by continuation on the power bound: a stage at 0.8 x the free
+    # peak first (at the torque scale, no torque continuation given), then the limit
+    config = FlightOcpConfig(knots=7, torque_scale=5.0, power_limit_w=limit,
+                             power_continuation=(0.8 * peak,))  # fmt: skip
+    messages = []
+    cont = optimise_flight(x0, 0.0, HORIZON, config, run=run, progress=messages.append)
+    assert [(s[0], s[4]) for s in cont.stages] == [(5.0, 0.8 * peak), (5.0, limit)]
+    assert f"continuation: solving at 5 x the published maxima, total positive power <= " \
+           f"{0.8 * peak:.0f} W ..." in messages  # fmt: skip
+    assert knot_power(cont.solution).max() <= limit * (1 + 1e-6)
+
+
+def test_power_continuation_is_checked_and_refined_between_power_limits():
+    import dataclasses
+
+    from drakesynth.optimize.flight_study import refined_stage
+
+    for bad in [
+        dict(power_continuation=(20e3,)),  # no power_limit_w
+        dict(power_limit_w=9e3, power_continuation=(8e3,)),  # below the limit
+        dict(power_limit_w=9e3, power_continuation=(10e3, 20e3)),
+    ]:  # not descending
+        with pytest.raises(ValueError, match="power_continuation must list power limits"):
+            FlightOcpConfig(**bad)
+    last = FlightOcpConfig(torque_scale=3.5, power_limit_w=14e3)
+    failed = dataclasses.replace(last, power_limit_w=10e3)
+    step = refined_stage(last, failed, 0, 2)
+    assert step == pytest.approx(dict(torque_scale=3.5, power_limit_w=(14e3 * 10e3) ** 0.5))
+    down = dataclasses.replace(last, torque_scale=2.5)  # a torque step keeps its power limit
+    assert refined_stage(last, down, 0, 2) == pytest.approx(
+        dict(torque_scale=(3.5 * 2.5) ** 0.5, power_limit_w=14e3)
+    )
+    assert refined_stage(None, failed, 0, 2) is None
+    assert refined_stage(last, failed, 2, 2) is None  # the refinements in a row used up
 
 
 def test_range_margin_moves_every_finite_hinge_bound_inwards(short_flight):
