@@ -24,6 +24,11 @@ and the file from it by warm-started solves, each from the previous one's file (
 
 (measured: a direct step from f0.json to the last one solved, but its programs synthesised at
 14.9 kW between the knots and were not written; 2 x at 9 kW stopped at the iteration limit).
+The power steps in one command, ``--warm-programs f0.json --continuation 3.5 --torque-scale
+2.5 --power-continuation 20000 14000 10000 --power-limit 9000``, solve every stage and write
+3.5 x at 9 kW (synthesis 9.75 kW), but its 2.5 x solutions synthesised at 13.0 kW (upright 10
+deg) and, warm-started from the 3.5 x file with the margin, 10.1 kW (7 deg) and 9.92 kW
+(5 deg): past the 9.9 kW the check allows, so the path above is the one known to pass.
 """
 
 from __future__ import annotations
