@@ -118,7 +118,7 @@ def write_flight_study(out, study, record, summary, replay=True) -> Path:
     synthesised against the optimised torques and the objective over the iterations; an
     existing ``out`` is replaced only once everything is written."""
     from drakesynth.optimize.flight_study import synthesised_muscle_torques
-    from drakesynth.outputs.results import write_results
+    from drakesynth.outputs.results import replace_dir, write_results
 
     sol, config = study.solution, study.ocp.config
     out = Path(out).absolute()
@@ -133,11 +133,7 @@ def write_flight_study(out, study, record, summary, replay=True) -> Path:
         save_figure(fig, stage / "run" / "figures", "torques_synthesised_vs_optimised")
         label = f"{config.solver} objective ({config.cost}, x {config.cost_weight:g})"
         save_figure(fig_cost_history(sol.history, label), stage / "run" / "figures", "cost")
-        old = out.with_name(f".{out.name}.old")
-        if out.exists():
-            out.rename(old)
-        (stage / "run").rename(out)
-        shutil.rmtree(old, ignore_errors=True)
+        replace_dir(stage / "run", out)
     finally:
         shutil.rmtree(stage, ignore_errors=True)
     return out

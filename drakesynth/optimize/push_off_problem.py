@@ -35,6 +35,7 @@ import numpy as np
 from drakesynth.model.plant import MUSCLE_JOINTS
 from drakesynth.model.torque_limits import torque_bounds, torque_ratio
 from drakesynth.optimize.program_problem import Goal, Outcome, Parameter, ProgramProblem, soft_peak
+from drakesynth.outputs.plausibility import total_positive_power
 
 G = 9.81
 DICT_FIELDS = ("crouch_posture", "takeoff_posture", "takeoff_rates", "touchdown_rates")
@@ -114,7 +115,7 @@ def takeoff_outcome(record, joints, z_ref: float, rho: float, power_ref=None) ->
     soft = {j: soft_peak(ratio[:, k], rho) for k, j in enumerate(joints)}
     peaks = {j: float(ratio[:, k].max()) for k, j in enumerate(joints)}
     if power_ref is not None:
-        power = np.clip(record.power[:, idx], 0.0, None).sum(axis=1) / power_ref
+        power = total_positive_power(record.power[:, idx]) / power_ref
         soft[POWER_TERM], peaks[POWER_TERM] = soft_peak(power, rho), float(power.max())
     return Outcome(
         ok=True,

@@ -32,6 +32,12 @@ ANGLE_TOLERANCE = 0.01
 SAYERS = "Sayers et al. 1999, Med Sci Sports Exerc 31:572 (60 W/kg peak in a maximal jump)"
 
 
+def total_positive_power(power) -> np.ndarray:
+    """The total positive joint power sum_j max(0, P_j) [W] of each sample of ``power``
+    (N x joints)."""
+    return np.clip(np.asarray(power, float), 0.0, None).sum(axis=1)
+
+
 def plausibility_report(
     tau: np.ndarray,
     power: np.ndarray,
@@ -51,7 +57,7 @@ def plausibility_report(
     tau, power = np.asarray(tau, float), np.asarray(power, float)
     names = [n for n in tau_names if n in MUSCLE_JOINTS]
     cols = [list(tau_names).index(n) for n in names]
-    every = np.clip(power[:, cols], 0.0, None).sum(axis=1)  # all samples: the phases' masks
+    every = total_positive_power(power[:, cols])  # all samples: the phases' masks
     by_phase = {
         name: {"peak_total_positive_W": float(every[m].max(initial=0.0)),
                "mean_total_positive_W": float(every[m].mean()) if m.any() else 0.0}
@@ -77,7 +83,7 @@ def plausibility_report(
             "source": m.source,
         }
     positive = np.clip(power[:, cols], 0.0, None)
-    total = positive.sum(axis=1)
+    total = every if mask is None else every[mask]
     mean = np.abs(power[:, cols]).mean(axis=0)
     shares = mean / mean.sum() if mean.sum() > 0 else np.zeros_like(mean)
     limit = PEAK_POWER_W_PER_KG * mass

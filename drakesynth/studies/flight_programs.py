@@ -228,6 +228,7 @@ def synthesis_agreement(plants, sol, takeoff_state) -> dict:
     from drakesynth.model.plant import hinge_velocity_indices
     from drakesynth.optimize.flight_guess import pelvis_coeffs
     from drakesynth.optimize.flight_study import synthesised_muscle_torques
+    from drakesynth.outputs.plausibility import total_positive_power
     from drakesynth.phases.flight import FlightConfig, simulate_flight
     from drakesynth.phases.flight_state import pelvis_angle
 
@@ -255,7 +256,7 @@ def synthesis_agreement(plants, sol, takeoff_state) -> dict:
         rotations_synthesis=float((phi[1] - phi[0]) / (2 * np.pi)),
         com_difference_m=float(np.linalg.norm(com)),
         peak_ratio_synthesis=float(torque_ratio(tau, names).max()),
-        peak_power_synthesis_w=float(np.clip(tau * qdot, 0.0, None).sum(axis=1).max()),
+        peak_power_synthesis_w=float(total_positive_power(tau * qdot).max()),
     )
 
 
