@@ -36,6 +36,29 @@ def centroidal(plant, ctx, q, v) -> np.ndarray:
     return np.r_[p[_XZ], v_WCm[_XZ], H]
 
 
+def centroidal_jacobian(plant, ctx, q, v, eps_q=1e-5) -> tuple[np.ndarray, np.ndarray]:
+    """``centroidal`` (5,) and its Jacobian (5, nq + nv) wrt [q, v]: central differences in q
+    (values exact), exact in v (the CoM velocity's Jacobian; H is linear in v)."""
+    nq, nv = len(q), len(v)
+    c = centroidal(plant, ctx, q, v)
+    J = np.zeros((5, nq + nv))
+    for i in range(nq):
+        e = np.zeros(nq)
+        e[i] = eps_q
+        plus, minus = centroidal(plant, ctx, q + e, v), centroidal(plant, ctx, q - e, v)
+        J[:, i] = (plus - minus) / (2 * eps_q)
+    plant.SetPositions(ctx, q)
+    W = plant.world_frame()
+    J[2:4, nq:] = plant.CalcJacobianCenterOfMassTranslationalVelocity(
+        ctx, JacobianWrtVariable.kV, W, W
+    )[_XZ]
+    for i in range(nv):
+        e = np.zeros(nv)
+        e[i] = 1.0
+        J[4, nq + i] = centroidal(plant, ctx, q, e)[4]
+    return c, J
+
+
 class KnotInvariants:
     """Constraint function on [q_k, v_k, T]: the rows of the module doc, scaled, at knot k of
     ``intervals``; the reference (p0, v0, H0) is the take-off state x0 (nq + nv)."""

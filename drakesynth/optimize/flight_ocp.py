@@ -60,6 +60,7 @@ from drakesynth.optimize.flight_transcription import (
     PointPair,
     SegmentCollocation,
     cubic_midpoint,
+    rows_without_base,
 )
 
 __all__ = [
@@ -192,14 +193,7 @@ class FlightOcp(FlightOcpSolve):
 
     def collocation_rows(self) -> np.ndarray:
         """Midpoint rows kept: all but the base's x, z kinematic and x, z, pitch dynamic rows."""
-        plant = self.plants.plant
-        base = plant.GetJointByName("base")
-        qx, qz = base.position_start(), base.position_start() + 1
-        dyn = plant.num_positions() + base.velocity_start() + np.arange(3)
-        drop = {qx, qz, *dyn.tolist()}
-        return np.array(
-            [i for i in range(plant.num_positions() + plant.num_velocities()) if i not in drop]
-        )
+        return rows_without_base(self.plants.plant)
 
     def _bounds(self, x0, nq):
         plant, goal, config, prog = self.plants.plant, self.goal, self.config, self.prog

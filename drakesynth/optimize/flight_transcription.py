@@ -225,6 +225,18 @@ class SegmentCollocation:
         return with_gradient(z, value[self.rows], jac[self.rows])
 
 
+def rows_without_base(plant) -> np.ndarray:
+    """The collocation rows (of nq + nv) but the base's: its x, z kinematic and x, z, pitch
+    dynamic rows, which the flight's invariants and the support's momentum theorems replace."""
+    base = plant.GetJointByName("base")
+    qx, qz = base.position_start(), base.position_start() + 1
+    dyn = plant.num_positions() + base.velocity_start() + np.arange(3)
+    drop = {qx, qz, *dyn.tolist()}
+    return np.array(
+        [i for i in range(plant.num_positions() + plant.num_velocities()) if i not in drop]
+    )
+
+
 class GripGap:
     """Constraint function on q: (p_WA - p_WB)[x, z] / length_scale = 0."""
 

@@ -51,6 +51,8 @@ class RigidSupportConfig:
     max_wall_time: float = 120.0  # s
     mu: float = 1.0  # friction coefficient the reactions are checked against
     stabilization: StabilizationConfig = field(default_factory=StabilizationConfig)
+    #: the points held (contact point name -> world axes held), released one by one
+    points: dict = field(default_factory=lambda: dict(FLOOR_POINTS))
 
 
 @dataclass
@@ -91,15 +93,17 @@ class FloorReactionWitness(LeafSystem):
         return self._witnesses
 
 
-def floor_constraints(plant, context, points) -> list[PointPosition]:
-    """PointPosition constraints holding ``points`` (names of FLOOR_POINTS) where they are."""
+def floor_constraints(plant, context, points, axes_of=None) -> list[PointPosition]:
+    """PointPosition constraints holding ``points`` where they are, along the axes
+    ``axes_of[point]`` (default FLOOR_POINTS)."""
+    axes_of = FLOOR_POINTS if axes_of is None else axes_of
     frames = contact_frames(plant)
     out = []
     for point in points:
         frame = frames[point]
         p_BQ = frame.GetFixedPoseInBodyFrame().translation()
         p_WQ = frame.CalcPoseInWorld(context).translation()
-        axes = FLOOR_POINTS[point]
+        axes = axes_of[point]
         target = np.array([p_WQ["xyz".index(a)] for a in axes])
         hold = (target, np.zeros(len(axes)), np.zeros(len(axes)))
         out.append(PointPosition(frame.body().name(), p_BQ, axes, lambda t, h=hold: h, point))
@@ -111,21 +115,22 @@ class _Stage:
 
     def __init__(self, x, t, held, programs, config):
         self.setup = make_plant(time_step=0.0, platform=False)
+        self.points = config.points
         plant, builder = self.setup.plant, self.setup.builder
         ctx = plant.CreateDefaultContext()
         plant.SetPositionsAndVelocities(ctx, x)
         arch = [CoordinateProgram(j, ConstantProgram(0.0), name=f"{j} held") for j in ARCH_JOINTS]
         self.synth = builder.AddSystem(
             MotionSynthesizer(plant, programs=[*arch, *programs],
-                              constraints=floor_constraints(plant, ctx, held),
+                              constraints=floor_constraints(plant, ctx, held, config.points),
                               model_instance=self.setup.human, stabilization=config.stabilization)
         )  # fmt: skip
         connect_synthesizer(builder, plant, self.synth)
         self.row_of, self.num_p = {}, 0  # (point, axis) -> row of lambda
         for point in held:
-            for k, axis in enumerate(FLOOR_POINTS[point]):
+            for k, axis in enumerate(config.points[point]):
                 self.row_of[point, axis] = self.num_p + k
-            self.num_p += len(FLOOR_POINTS[point])
+            self.num_p += len(config.points[point])
         z_rows = {point: self.row_of[point, "z"] for point in held}
         self.witness = builder.AddSystem(FloorReactionWitness(len(self.synth.row_names), z_rows))
         builder.Connect(self.synth.GetOutputPort("multipliers"), self.witness.multipliers_port)
@@ -152,7 +157,7 @@ class _Stage:
         tau = self.synth.GetOutputPort("joint_torques").Eval(self.synth_context)
         rows["tau"].append(np.array(tau))
         rows["res"].append(float(np.abs(res.position_residual[self.num_p :]).max(initial=0.0)))
-        for point in FLOOR_POINTS:
+        for point in self.points:
             f = np.zeros(3)
             for (p, axis), row in self.row_of.items():
                 if p == point:
@@ -161,13 +166,14 @@ class _Stage:
 
 
 def simulate_rigid_support(x0, programs, config: RigidSupportConfig | None = None):
-    """From state ``x0`` at t = 0 with heel and toe on the floor until toe-off.
+    """From state ``x0`` at t = 0 with the held points (default heel and toe) on the floor
+    until the last one leaves it.
 
     ``programs``: program constraints (e.g. CoordinateProgram of the muscular hinges, a
     ComPosition), on the phase clock. Returns a RigidSupportRun."""
     config = config or RigidSupportConfig()
-    rows = {k: [] for k in ("t", "x", "vdot", "tau", "res", *FLOOR_POINTS)}
-    held, events, t, x = list(FLOOR_POINTS), [], 0.0, np.asarray(x0, float)
+    rows = {k: [] for k in ("t", "x", "vdot", "tau", "res", *config.points)}
+    held, events, t, x = list(config.points), [], 0.0, np.asarray(x0, float)
     start = time.perf_counter()
     while held:
         stage = _Stage(x, t, held, programs, config)
@@ -189,15 +195,15 @@ def simulate_rigid_support(x0, programs, config: RigidSupportConfig | None = Non
         events.append((t, f"{released} off"))
         held.remove(released)
         x = rows["x"][-1] if rows["x"] else x
-    return _finish(stage.setup.plant, stage.setup.human, rows, events)
+    return _finish(stage.setup.plant, stage.setup.human, rows, events, config.points)
 
 
-def _finish(plant, instance, rows, events) -> RigidSupportRun:
+def _finish(plant, instance, rows, events, points) -> RigidSupportRun:
     x = np.array(rows["x"])
     nq = plant.num_positions()
     tau = np.array(rows["tau"])
     v_hinge = x[:, nq:][:, [plant.GetJointByName(j).velocity_start() for j in HINGES]]
-    forces = {p: np.array(rows[p]) for p in FLOOR_POINTS}
+    forces = {p: np.array(rows[p]) for p in points}
     arch = [HINGES.index(j) for j in ARCH_JOINTS]
     tau_muscle = tau.copy()
     tau_muscle[:, arch] = 0.0  # the arch's holding torques are not muscular: kept apart

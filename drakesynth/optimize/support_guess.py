@@ -1,0 +1,33 @@
+"""The warm start of the support optimisation: the eq. (8) synthesis of a push-off.
+
+The synthesised push-off (drakesynth.phases.push_off, the 16-DoF model on the sprung platform)
+is mapped sample by sample onto the welded flight plant (FlightPlants.to_flight keeps the CoM,
+its velocity and the central momentum), its muscular torques kept, its accelerations mapped
+(the talocalcaneal acceleration added to the base pitch's), and the summed force of the four
+contact points (x, z) taken as the guess of the single contact force.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drakesynth.model.plant import HINGES
+from drakesynth.optimize.flight_guess import Guess
+
+
+def guess_from_push_off(plants, record, takeoff_time: float) -> tuple[Guess, np.ndarray]:
+    """(Guess on the record's samples up to take-off, contact force (N, 2) [N] on the foot)."""
+    keep = record.t <= takeoff_time
+    if keep.sum() < 3:
+        raise ValueError("the push-off record has fewer than 3 samples before its take-off")
+    t = record.t[keep] - record.t[0]
+    x_full = np.hstack([record.q[keep], record.v[keep]])
+    x = np.array([plants.to_flight(xk) for xk in x_full])
+    nq = plants.nq
+    a = np.zeros((len(t), plants.plant.num_velocities()))
+    a[:, plants.v_index] = record.vdot[keep][:, plants.v_map]
+    tc_v = plants.full.GetJointByName("talocalcaneal").velocity_start()
+    a[:, plants.theta_q] += record.vdot[keep][:, tc_v]  # nq = nv: pitch slot in both
+    u = record.tau[keep][:, [HINGES.index(n) for n in plants.tau_names]]
+    lam = sum(f[keep][:, [0, 2]] for f in record.contact_force.values())
+    return Guess(t, x[:, :nq], x[:, nq:], a, u), lam

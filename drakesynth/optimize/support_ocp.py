@@ -1,0 +1,332 @@
+"""The push-off as a trajectory optimisation: the support phase with its contact force as a
+decision variable (METHOD.md section 6, the support counterpart of flight_ocp).
+
+Plant: the welded flight plant (drakesynth.optimize.flight_plant: 12 DoF, 9 muscular actuators,
+the base unactuated). The balls of the feet (``SupportGoal.contact_point``) stand on the
+platform top at the fixed world point p_WP = (x_P, h); the Hermite-Simpson transcription of
+drakesynth.optimize.flight_transcription runs with the point pair (contact point, world point),
+so its multiplier lambda = (f_x, f_z) is the platform's force on the foot, at every knot and
+collocation midpoint:
+
+    M a + C v - tau_g = B u + G(q)^T lambda,       G = d p_WC / dv  (2 x nv: world x, z)
+    the theorems of momentum over every interval (drakesynth.optimize.support_theorems), in
+    place of the midpoint base rows
+    p_WC(q_k) = p_WP, G v_k = 0, G a_k + Gdot v_k = 0 at every knot (PointMotion)
+    f_z >= 0,  |f_x| <= mu f_z  at knots and midpoints (never pulling, within friction)
+    lambda_(N-1) = 0 (the force has vanished at take-off; ``force_free_takeoff``)
+    the heel at or above the top (z >= h - 1 mm)
+
+Goal: the touchdown CoM velocity and central angular momentum H (backward +) as given, the
+touchdown posture free within the joint ranges and its hinge rates within
+``touchdown_rate_limit``; at take-off the CoM velocity, H and the hinge angles and rates within
+tolerances of a target take-off state (the one the flight needs), and, with ``H_falls``, the
+momentum at take-off no larger than at touchdown (the paper's Fig. 7). Cost: the peak torque
+ratio (drakesynth.optimize.flight_costs "peak"); optional bound on the total positive power.
+
+Left out, by construction: the touchdown impact (the contact point arrives at rest, so the
+problem starts just after it), the platform's spring (a rigid top), the foot arch (welded) and
+a second contact point (the heel carries nothing, so the ankle holds all the moment: an upper
+bound on the ankle's torque for a given motion). The toes are welded to the foot in this plant;
+in the athlete they bend at the metatarsophalangeal joints, so their tips (grams of mass) are
+not kept above the top: the synthesised push-off takes off with the ankle plantarflexed 1.09
+rad, where a rigid toe would reach 6 mm below the balls of the feet.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.solvers import MathematicalProgram
+
+from drakesynth.model.plant import contact_frames as feet_names
+from drakesynth.model.torque_limits import torque_bounds
+from drakesynth.optimize.flight_constraints import FeetHeights, add_power_bound, joint_ranges
+from drakesynth.optimize.flight_costs import add_acceleration_regulariser, add_cost
+from drakesynth.optimize.flight_guess import Guess
+from drakesynth.optimize.flight_invariants import centroidal
+from drakesynth.optimize.flight_solve import FlightOcpSolve
+from drakesynth.optimize.flight_transcription import (
+    GripGap,
+    InverseDynamics,
+    KnotDynamics,
+    PointPair,
+    SegmentCollocation,
+    float_values,
+    rows_without_base,
+    with_gradient,
+)
+from drakesynth.optimize.support_theorems import MomentumTheorems
+
+TAU_SCALE, V_SCALE = 10.0, 1.0  # N m and rad/s per scaled dynamics and kinematic row
+F_SCALE = 1000.0  # N, the contact force variables' scaling
+
+
+@dataclass
+class SupportGoal:
+    """Touchdown and take-off of the push-off (module doc). ``takeoff_state``: the welded
+    plant's state (nq + nv) the flight starts from; None leaves the take-off free but for
+    ``H_falls`` and the vanishing force."""
+
+    v_cm_touchdown: tuple = (-3.81, -0.5)  # m/s, (x, z)
+    H_touchdown: float = 49.4  # kg m^2/s, backward +
+    takeoff_state: np.ndarray | None = None
+    touchdown_posture: np.ndarray | None = None  # welded q (nq,): the hinges fixed there
+    v_cm_tol: float = 0.02  # m/s
+    H_tol: float = 0.5  # kg m^2/s
+    angle_tol: float = 0.05  # rad, hinges and base pitch
+    rate_tol: float = 1.0  # rad/s, hinges
+    H_falls: bool = False
+    force_free_takeoff: bool = True
+    contact_point: str = "metatarsal_medial"
+    platform_height: float = 0.0  # m
+    mu: float = 1.0  # the platform's friction (drakesynth.phases.platform_contact)
+
+
+@dataclass
+class SupportOcpConfig:
+    knots: int = 21
+    torque_scale: float = 3.0  # x the published two-sided maxima
+    duration_bounds: tuple = (0.12, 0.35)  # s
+    touchdown_rate_limit: float = 15.0  # rad/s, every hinge at touchdown
+    anatomical_ranges: bool = True
+    power_limit_w: float | None = None
+    cost: str = "peak"
+    solver: str = "ipopt"
+    tolerance: float = 1e-6
+    optimality: float = 1e-4
+    cost_weight: float = 1e-2
+    acceleration_weight: float = 1e-3
+    max_iterations: int = 1000
+    log_file: str | None = None
+    solver_options: dict = field(default_factory=dict)
+
+
+class CentroidalVelocity:
+    """Constraint function on [q, v]: (v_WCm x, z [m/s], H backward [kg m^2/s] / 10)."""
+
+    EPS_Q = 1e-6
+
+    def __init__(self, plant):
+        self.plant, self.ctx = plant, plant.CreateDefaultContext()
+        self.nq = plant.num_positions()
+
+    def value(self, q, v):
+        c = centroidal(self.plant, self.ctx, q, v)
+        return np.r_[c[2:4], -c[4] / 10.0]
+
+    def __call__(self, z):
+        zv = float_values(z)
+        q, v = zv[: self.nq], zv[self.nq :]
+        J = np.empty((3, len(zv)))
+        for i in range(len(zv)):  # q by central differences; linear in v, so exact there
+            e = np.zeros(len(zv))
+            e[i] = self.EPS_Q if i < self.nq else 1.0
+            J[:, i] = (self.value(*np.split(zv + e, [self.nq])) -
+                       self.value(*np.split(zv - e, [self.nq]))) / (2 * e[i])  # fmt: skip
+        return with_gradient(z, self.value(q, v), J)
+
+
+class PointMotion:
+    """Constraint function on [q, v, a]: the contact point's world (x, z) velocity G(q) v and
+    acceleration G(q) a + Gdot v [m/s, m/s^2] (the pin's derivatives, held zero at every knot
+    as in Posa, Kuindersma and Tedrake 2016: with the position held at the knots only, the
+    point slid out and back between them, measured). ``rows`` picks 0-2 (velocity), 2-4
+    (acceleration) or both."""
+
+    EPS_Q = 1e-6
+
+    def __init__(self, plant, pair: PointPair, rows=slice(0, 4)):
+        self.plant, self.ctx = plant, plant.CreateDefaultContext()
+        self.nq = plant.num_positions()
+        self.frame = plant.GetBodyByName(pair.body_a).body_frame()
+        self.p_AQ = np.asarray(pair.p_AQ, float)
+        self.rows = rows
+
+    def value(self, q, v, a):
+        plant, ctx, W = self.plant, self.ctx, self.plant.world_frame()
+        plant.SetPositions(ctx, q)
+        plant.SetVelocities(ctx, v)
+        G = plant.CalcJacobianTranslationalVelocity(
+            ctx, JacobianWrtVariable.kV, self.frame, self.p_AQ, W, W
+        )[[0, 2]]
+        bias = plant.CalcBiasTranslationalAcceleration(
+            ctx, JacobianWrtVariable.kV, self.frame, self.p_AQ, W, W
+        )[[0, 2], 0]
+        return np.r_[G @ v, G @ a + bias], G
+
+    def __call__(self, z):
+        zv = float_values(z)
+        nq = self.nq
+        q, v, a = zv[:nq], zv[nq : 2 * nq], zv[2 * nq :]
+        val, G = self.value(q, v, a)
+        J = np.zeros((4, len(zv)))
+        for i in range(2 * nq):  # q: central differences; v: quadratic, so exact with unit steps
+            e = np.zeros(len(zv))
+            e[i] = self.EPS_Q if i < nq else 1.0
+            J[:, i] = (self.value(*np.split(zv + e, [nq, 2 * nq]))[0]
+                       - self.value(*np.split(zv - e, [nq, 2 * nq]))[0]) / (2 * e[i])  # fmt: skip
+        J[2:4, 2 * nq :] = G
+        return with_gradient(z, val[self.rows], J[self.rows])
+
+
+def contact_pair(plant, goal: SupportGoal, p_WP) -> PointPair:
+    """The contact point (on its foot body) and the platform point p_WP (x, z) it stands on."""
+    frame = plant.GetFrameByName(f"contact_{goal.contact_point}")
+    p_BC = frame.GetFixedPoseInBodyFrame().translation()
+    return PointPair(frame.body().name(), p_BC, "world", np.array([p_WP[0], 0.0, p_WP[1]]))
+
+
+class SupportOcp(FlightOcpSolve):
+    """The program for one goal, warm-started from ``guess`` and the force samples ``lam``
+    (N_guess, 2) on the guess's times; ``solve()`` returns a FlightSolution whose ``lam`` and
+    ``lam_c`` are the platform's force on the foot at the knots and midpoints."""
+
+    def __init__(self, plants, goal: SupportGoal, config: SupportOcpConfig, guess: Guess, lam):
+        self.plants, self.goal, self.config, self.guess = plants, goal, config, guess
+        plant, N = plants.plant, config.knots
+        if N < 3:
+            raise ValueError(f"SupportOcpConfig.knots must be at least 3, got {N}")
+        nq, nv, nu = plant.num_positions(), plant.num_velocities(), plant.num_actuators()
+        prog = self.prog = MathematicalProgram()
+        new = prog.NewContinuousVariables
+        self.q, self.v, self.a = new(N, nq, "q"), new(N, nv, "v"), new(N, nv, "a")
+        self.u = new(N, nu, "u")
+        self.T = prog.NewContinuousVariables(1, "T")[0]
+        self.lam = prog.NewContinuousVariables(N, 2, "f_contact")
+        self.lam_c = prog.NewContinuousVariables(N - 1, 2, "f_contact_c")
+        self.grip_knots = range(N)  # FlightOcpSolve returns lam, lam_c on these knots
+        ctx = plant.CreateDefaultContext()
+        plant.SetPositions(ctx, guess.q[0])
+        frame = plant.GetFrameByName(f"contact_{goal.contact_point}")
+        p_WC0 = frame.CalcPoseInWorld(ctx).translation()
+        self.p_WP = np.array([p_WC0[0], goal.platform_height])
+        self.pair = contact_pair(plant, goal, self.p_WP)
+        dyn = self.dyn = InverseDynamics(plant, self.pair)
+        knot = KnotDynamics(dyn, TAU_SCALE, True)
+        seg = SegmentCollocation(dyn, N - 1, TAU_SCALE, V_SCALE, True, rows_without_base(plant))
+        theorems = MomentumTheorems(plant, self.p_WP, N - 1)
+        gap, motion = GripGap(dyn), PointMotion(plant, self.pair)
+        for k in range(N):
+            z = np.concatenate([self.q[k], self.v[k], self.a[k], self.u[k], self.lam[k]])
+            prog.AddConstraint(knot, np.zeros(nv), np.zeros(nv), z, f"knot dynamics@{k}")
+            prog.AddConstraint(gap, np.zeros(2), np.zeros(2), self.q[k], f"contact point@{k}")
+            prog.AddConstraint(motion, np.zeros(4), np.zeros(4), z[: nq + 2 * nv],
+                               f"contact point at rest@{k}")  # fmt: skip
+        for k in range(N - 1):
+            z = np.concatenate([self.q[k], self.v[k], self.a[k], self.u[k], self.q[k + 1],
+                                self.v[k + 1], self.a[k + 1], self.u[k + 1], [self.T],
+                                self.lam_c[k]])  # fmt: skip
+            zeros = np.zeros(len(seg.rows))
+            prog.AddConstraint(seg, zeros, zeros, z, f"collocation@{k}")
+            z = np.concatenate([self.q[k], self.v[k], self.a[k], self.q[k + 1], self.v[k + 1],
+                                self.a[k + 1], [self.T], self.lam[k], self.lam_c[k],
+                                self.lam[k + 1]])  # fmt: skip
+            prog.AddConstraint(theorems, np.zeros(5), np.zeros(5), z, f"momentum theorems@{k}")
+        self._contact_bounds()
+        self._goal_bounds(nq)
+        act = plants.actuated_v
+        self.peak = add_cost(prog, config.cost, self.u, self.v[:, act], self.T, self.lower,
+                             self.upper, config.cost_weight)  # fmt: skip
+        self.power_slack = self.power_slack_c = None
+        if config.power_limit_w is not None:
+            self.power_slack, self.power_slack_c = add_power_bound(
+                prog, self.u, self.v[:, act], config.power_limit_w, self.a[:, act], self.T
+            )
+        T_guess = float(guess.t[-1] - guess.t[0])
+        add_acceleration_regulariser(prog, self.a[:, act], T_guess / (N - 1),
+                                     config.cost_weight * config.acceleration_weight)  # fmt: skip
+        self._initial_guess(np.asarray(lam, float))
+
+    def _contact_bounds(self):
+        goal, prog = self.goal, self.prog
+        cone = np.array([[0.0, 1.0], [1.0, -goal.mu], [-1.0, -goal.mu]])
+        lo, hi = np.array([0.0, -np.inf, -np.inf]), np.array([np.inf, 0.0, 0.0])
+        for rows, at in ((self.lam, ""), (self.lam_c, " midpoint")):
+            for k, f in enumerate(rows):
+                prog.AddLinearConstraint(cone, lo, hi, f).evaluator().set_description(
+                    f"contact force unilateral, in the friction cone{at}@{k}"
+                )
+        if goal.force_free_takeoff:
+            prog.AddBoundingBoxConstraint(0.0, 0.0, self.lam[-1]).evaluator().set_description(
+                "take-off: contact force vanished"
+            )
+        feet = FeetHeights(self.plants.plant, goal.platform_height)
+        lo_f = np.full(5, -np.inf)
+        lo_f[list(feet_names(self.plants.plant)).index("heel")] = -0.1  # rows of 0.01 m
+        for k in range(self.config.knots):
+            prog.AddConstraint(feet, lo_f, np.full(5, np.inf), self.q[k], f"feet above top@{k}")
+
+    def _goal_bounds(self, nq):
+        plant, goal, config, prog = self.plants.plant, self.goal, self.config, self.prog
+        lo_q, hi_q = joint_ranges(plant, config.anatomical_ranges)
+        x1 = goal.takeoff_state
+        if x1 is not None:  # a target outside a range widens it (else its window is empty)
+            x1 = np.asarray(x1, float)
+            lo_q, hi_q = np.minimum(lo_q, x1[:nq]), np.maximum(hi_q, x1[:nq])
+        lo, hi = torque_bounds(self.plants.tau_names)
+        self.lower, self.upper = lo * config.torque_scale, hi * config.torque_scale
+        for k in range(config.knots):
+            prog.AddBoundingBoxConstraint(lo_q, hi_q, self.q[k]).evaluator().set_description(
+                f"joint range@{k}"
+            )
+            prog.AddBoundingBoxConstraint(self.lower, self.upper, self.u[k])
+        prog.AddBoundingBoxConstraint(*config.duration_bounds, self.T)
+        cv = CentroidalVelocity(plant)
+        td = np.r_[goal.v_cm_touchdown, goal.H_touchdown / 10.0]
+        prog.AddConstraint(cv, td, td, np.concatenate([self.q[0], self.v[0]]),
+                           "touchdown: CoM velocity and momentum")  # fmt: skip
+        act = self.plants.actuated_v
+        if goal.touchdown_posture is not None:
+            qi = [plant.GetJointByName(n).position_start() for n in self.plants.tau_names]
+            q0 = np.asarray(goal.touchdown_posture, float)[qi]
+            prog.AddBoundingBoxConstraint(q0, q0, self.q[0, qi]).evaluator().set_description(
+                "touchdown posture")  # fmt: skip
+        w = config.touchdown_rate_limit
+        prog.AddBoundingBoxConstraint(-w, w, self.v[0, act]).evaluator().set_description(
+            "touchdown hinge rates"
+        )
+        end = np.concatenate([self.q[-1], self.v[-1]])
+        lo_e, hi_e = np.full(3, -np.inf), np.full(3, np.inf)
+        if goal.H_falls:
+            hi_e[2] = goal.H_touchdown / 10.0
+        if x1 is not None:
+            ref = cv.value(x1[:nq], x1[nq:])
+            tol = np.r_[goal.v_cm_tol, goal.v_cm_tol, goal.H_tol / 10.0]
+            lo_e, hi_e = np.maximum(lo_e, ref - tol), np.minimum(hi_e, ref + tol)
+            pitch = plant.GetJointByName("base").position_start() + 2
+            names = self.plants.tau_names
+            qi = np.r_[pitch, [plant.GetJointByName(n).position_start() for n in names]]
+            a_tol, r_tol = goal.angle_tol, goal.rate_tol
+            posture = prog.AddBoundingBoxConstraint(x1[qi] - a_tol, x1[qi] + a_tol, self.q[-1, qi])
+            posture.evaluator().set_description("take-off posture")
+            iv = nq + act
+            rates = prog.AddBoundingBoxConstraint(x1[iv] - r_tol, x1[iv] + r_tol, self.v[-1, act])
+            rates.evaluator().set_description("take-off hinge rates")
+        prog.AddConstraint(cv, lo_e, hi_e, end, "take-off: CoM velocity and momentum")
+
+    def _initial_guess(self, lam):
+        prog, g, N = self.prog, self.guess, self.config.knots
+        t = np.linspace(g.t[0], g.t[-1], N)
+        t_c = 0.5 * (t[:-1] + t[1:])
+
+        def at(times, x):
+            return np.array([np.interp(times, g.t, col) for col in x.T]).T
+
+        for name in ("q", "v", "a", "u"):
+            prog.SetInitialGuess(getattr(self, name), at(t, getattr(g, name)))
+        prog.SetInitialGuess(self.T, g.t[-1] - g.t[0])
+        prog.SetInitialGuess(self.lam, at(t, lam))
+        prog.SetInitialGuess(self.lam_c, at(t_c, lam))
+        for var, s in ((self.v, 10.0), (self.a, 100.0), (self.u, 50.0), (self.lam, F_SCALE),
+                       (self.lam_c, F_SCALE)):  # fmt: skip
+            for x in var.flat:
+                prog.SetVariableScaling(x, s)
+        if self.peak is not None:
+            u = at(t, g.u)
+            ratio = np.max(np.abs(u) / np.where(u >= 0, self.upper, -self.lower))
+            prog.SetInitialGuess(self.peak, min(max(ratio, 0.05), 10.0))
+        if self.power_slack is not None:
+            prog.SetInitialGuess(self.power_slack, np.ones(self.power_slack.shape))
+            prog.SetInitialGuess(self.power_slack_c, np.ones(self.power_slack_c.shape))

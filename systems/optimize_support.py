@@ -1,0 +1,124 @@
+"""Push-off trajectory optimisation: the support phase with the platform's force as a decision
+variable (METHOD.md section 6; drakesynth.optimize.support_ocp).
+
+    python systems/optimize_support.py --out results/optimize_support
+    python systems/optimize_support.py --vx -4.6 --vz -0.8 --H 128 --H-falls
+
+From a touchdown (CoM velocity, central angular momentum) to the take-off the packaged flight
+starts from, with the balls of the feet on the platform, the force never pulling and within
+friction: the least peak torque ratio, down the torque scales of ``--continuation`` (each
+solution the next one's guess, the first guess the packaged push-off synthesised from the same
+touchdown). Every solved stage's programs are synthesised by eq. (8) on the rigid floor and
+compared. Writes support_ocp.json, support_ocp.npz, support_ocp.png/.pdf and synthesis/ into
+``--out`` (drakesynth.optimize.support_results), atomically.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import shlex
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+from drakesynth.errors import StudyError, check_out_dir, exit_on_study_error  # noqa: E402
+from drakesynth.optimize.support_ocp import SupportGoal, SupportOcpConfig  # noqa: E402
+from drakesynth.optimize.support_study import (  # noqa: E402
+    DEFAULT_SCALES,
+    best_stage,
+    flight_takeoff,
+    optimise_support,
+    stage_json,
+    touchdown_guess,
+)
+
+
+def build_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, knots=21, power_limit_w=None,
+                  max_iterations=1000, progress=print):  # fmt: skip
+    """(plants, goal, config, guess, force guess) of the study."""
+    from drakesynth.optimize.flight_plant import make_flight_plants
+
+    plants = make_flight_plants()
+    goal = SupportGoal(v_cm_touchdown=(vx, vz), H_touchdown=H, takeoff_state=flight_takeoff(plants),
+                       H_falls=H_falls)  # fmt: skip
+    config = SupportOcpConfig(knots=knots, power_limit_w=power_limit_w,
+                              max_iterations=max_iterations)  # fmt: skip
+    guess, lam = touchdown_guess(plants, (vx, vz), H, progress=progress)
+    return plants, goal, config, guess, lam
+
+
+def run(out=None, scales=DEFAULT_SCALES, check=True, progress=print, command=None, **problem):
+    """Builds and solves the study; writes it into ``out`` (if given). Returns (stages, summary)."""
+    from drakesynth.optimize.support_results import write_support_study
+
+    plants, goal, config, guess, lam = build_problem(progress=progress, **problem)
+    stages = optimise_support(plants, goal, config, guess, lam, scales, check, progress)
+    best = best_stage(stages)
+    summary = {
+        "touchdown": {
+            "v_cm": list(goal.v_cm_touchdown),
+            "H": goal.H_touchdown,
+            "H_falls": goal.H_falls,
+        },  # fmt: skip
+        "knots": config.knots,
+        "power_limit_w": config.power_limit_w,
+        "lowest_scale_solved": None if best is None else best.scale,
+        "stages": [stage_json(s) for s in stages],
+        "command": command,
+    }
+    if out is not None:
+        write_support_study(out, plants, summary, best, progress=progress)
+    return stages, summary
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=Path("results/optimize_support"))
+    parser.add_argument("--vx", type=float, default=-3.81, help="touchdown CoM v_x [m/s]")
+    parser.add_argument("--vz", type=float, default=-0.5, help="touchdown CoM v_z [m/s]")
+    parser.add_argument("--H", type=float, default=49.4,
+                        help="touchdown central momentum, backward + [kg m^2/s]")  # fmt: skip
+    parser.add_argument("--H-falls", action="store_true",
+                        help="the momentum at take-off no larger than at touchdown")  # fmt: skip
+    parser.add_argument("--knots", type=int, default=21)
+    parser.add_argument("--continuation", type=float, nargs="+", default=list(DEFAULT_SCALES),
+                        metavar="SCALE", help="torque scales, largest first")  # fmt: skip
+    parser.add_argument("--power-limit", type=float, default=None, metavar="W")
+    parser.add_argument("--max-iterations", type=int, default=1000)
+    parser.add_argument("--no-check", action="store_true", help="skip the synthesis check")
+    args = parser.parse_args(argv)
+    check_out_dir(parser, args.out)
+    for name in ("vx", "vz", "H"):
+        if not math.isfinite(getattr(args, name)):
+            parser.error(f"--{name} must be a finite number")
+    if args.knots < 5:
+        parser.error(f"--knots must be at least 5, got {args.knots}")
+    if args.max_iterations < 1:
+        parser.error("--max-iterations must be > 0")
+    scales = args.continuation
+    positive = all(math.isfinite(s) and s > 0 for s in scales)
+    if not positive or scales != sorted(scales, reverse=True):
+        parser.error("--continuation: positive torque scales, largest first (e.g. 5 3 2 1.5)")
+    limit = args.power_limit
+    if limit is not None and not (math.isfinite(limit) and limit > 0):
+        parser.error(f"--power-limit must be a positive power in W, got {limit}")
+    given = sys.argv[1:] if argv is None else argv
+    command = "python systems/optimize_support.py " + shlex.join(given)
+    try:
+        stages, summary = run(args.out, scales, not args.no_check, command=command, vx=args.vx,
+                              vz=args.vz, H=args.H, H_falls=args.H_falls, knots=args.knots,
+                              power_limit_w=args.power_limit,
+                              max_iterations=args.max_iterations)  # fmt: skip
+    except StudyError as err:
+        exit_on_study_error(err, parser.prog)
+    low = summary["lowest_scale_solved"]
+    print(f"lowest torque scale solved: {low if low is not None else 'none'}; wrote {args.out}")
+    return 0 if low is not None else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,159 @@
+"""The support optimisation (drakesynth.optimize.support_ocp): the platform's force as a decision
+variable, checked against a static equilibrium computed independently, and its errors."""
+
+import numpy as np
+import pytest
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from drakesynth.optimize.flight_guess import Guess
+from drakesynth.optimize.flight_plant import make_flight_plants
+from drakesynth.optimize.support_ocp import SupportGoal, SupportOcp, SupportOcpConfig
+
+G = 9.81
+
+
+@pytest.fixture(scope="module")
+def plants():
+    return make_flight_plants()
+
+
+def on_the_balls_of_the_feet(plants, ankle=0.35):
+    """A welded state at rest standing on the metatarsal point at the origin, every hinge at
+    zero but the ankle, the foot pitched so that the CoM is straight above that point."""
+    plant = plants.plant
+    ctx = plant.CreateDefaultContext()
+    frame = plant.GetFrameByName("contact_metatarsal_medial")
+    base = plant.GetJointByName("base").position_start()
+    q = np.zeros(plants.nq)
+    q[plant.GetJointByName("ankle").position_start()] = ankle
+
+    def offset(pitch):
+        q[base + 2] = pitch
+        q[base : base + 2] = 0.0
+        plant.SetPositions(ctx, q)
+        p = frame.CalcPoseInWorld(ctx).translation()
+        q[base : base + 2] = -p[[0, 2]]
+        plant.SetPositions(ctx, q)
+        return plant.CalcCenterOfMassPositionInWorld(ctx)[0]
+
+    lo, hi = -1.0, 1.0  # bisection on the foot pitch
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if np.sign(offset(mid)) == np.sign(offset(lo)) else (lo, mid)
+    offset(0.5 * (lo + hi))
+    return np.r_[q, np.zeros(plant.num_velocities())]
+
+
+def static_torques(plants, x):
+    """u and the contact force f (x, z) of the static equilibrium -tau_g = B u + G^T f."""
+    plant = plants.plant
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, x[: plants.nq])
+    frame = plant.GetFrameByName("contact_metatarsal_medial")
+    W = plant.world_frame()
+    Gc = plant.CalcJacobianTranslationalVelocity(
+        ctx, JacobianWrtVariable.kV, frame, np.zeros(3), W, W
+    )[[0, 2]]
+    rhs = -plant.CalcGravityGeneralizedForces(ctx)
+    A = np.hstack([plant.MakeActuationMatrix(), Gc.T])
+    sol, *_ = np.linalg.lstsq(A, rhs, rcond=None)
+    assert np.allclose(A @ sol, rhs, atol=1e-8)  # the CoM is above the point: consistent
+    nu = plant.num_actuators()
+    return sol[:nu], sol[nu:]
+
+
+def static_program(plants, x, u, f, N=5, T=0.1):
+    """The support program of a static hold at x, its guess the equilibrium (u, f)."""
+    nq, nv = plants.nq, plants.plant.num_velocities()
+    guess = Guess(np.linspace(0.0, T, N), np.tile(x[:nq], (N, 1)), np.zeros((N, nv)),
+                  np.zeros((N, nv)), np.tile(u, (N, 1)))  # fmt: skip
+    goal = SupportGoal(v_cm_touchdown=(0.0, 0.0), H_touchdown=0.0, takeoff_state=x,
+                       touchdown_posture=x[:nq], force_free_takeoff=False)  # fmt: skip
+    config = SupportOcpConfig(knots=N, duration_bounds=(T, T), anatomical_ranges=False)
+    return SupportOcp(plants, goal, config, guess, np.tile(f, (N, 1)))
+
+
+def violations(ocp) -> dict:
+    """description -> largest violation of the program's constraints at its initial guess."""
+    prog = ocp.prog
+    z = prog.GetInitialGuess(prog.decision_variables())
+    out = {}
+    for binding in prog.GetAllConstraints():
+        e, value = binding.evaluator(), prog.EvalBinding(binding, z)
+        worst = np.max(np.maximum(e.lower_bound() - value, value - e.upper_bound()), initial=0.0)
+        name = e.get_description().split("@")[0]
+        out[name] = max(out.get(name, 0.0), float(worst))
+    return out
+
+
+def test_the_static_equilibrium_satisfies_every_constraint_and_its_mirror_does_not(plants):
+    """The equilibrium computed apart (least squares on -tau_g = B u + G^T f) is a solution of
+    the transcription; the same torques with the force pulling instead break the dynamics and
+    the unilateral contact, and a force short of the weight breaks the momentum theorem."""
+    x = on_the_balls_of_the_feet(plants)
+    u, f = static_torques(plants, x)
+    m = plants.plant.CalcTotalMass(plants.plant.CreateDefaultContext())
+    assert f == pytest.approx([0.0, m * G], abs=1e-6)
+    ok = violations(static_program(plants, x, u, f))
+    assert max(ok.values()) < 1e-9, ok
+    mirror = violations(static_program(plants, x, u, -f))
+    assert mirror["knot dynamics"] > 100.0  # scaled rows of 10 N m: the weight's moments
+    assert mirror["contact force unilateral, in the friction cone"] == pytest.approx(m * G)
+    short = violations(static_program(plants, x, u, 0.9 * f))
+    # the CoM's velocity row: -0.1 g T over the interval (0.025 s) in rows of 1 m/s
+    assert short["momentum theorems"] == pytest.approx(0.1 * G * 0.025, rel=1e-6)
+
+
+def test_the_touchdown_the_goal_asks_for_is_a_constraint(plants):
+    x = on_the_balls_of_the_feet(plants)
+    guess = Guess(np.linspace(0.0, 0.1, 3), np.tile(x[: plants.nq], (3, 1)),
+                  *(np.zeros((3, n)) for n in (12, 12, 9)))  # fmt: skip
+    with pytest.raises(ValueError, match="knots must be at least 3"):
+        SupportOcp(plants, SupportGoal(), SupportOcpConfig(knots=2), guess, np.zeros((3, 2)))
+    ocp = SupportOcp(plants, SupportGoal(), SupportOcpConfig(knots=3), guess, np.zeros((3, 2)))
+    names = {b.evaluator().get_description() for b in ocp.prog.GetAllConstraints()}
+    assert "touchdown: CoM velocity and momentum" in names
+    assert "take-off: contact force vanished" in names
+
+
+def differences(f, z, eps=1e-6):
+    return np.array([(f(z + e) - f(z - e)) / (2 * eps) for e in np.eye(len(z)) * eps]).T
+
+
+@pytest.mark.parametrize("which", ["theorems", "point motion"])
+def test_the_analytic_jacobians_match_central_differences(plants, which):
+    from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
+
+    from drakesynth.optimize.support_ocp import PointMotion, contact_pair
+    from drakesynth.optimize.support_theorems import MomentumTheorems
+
+    rng = np.random.default_rng(3)
+    x = on_the_balls_of_the_feet(plants)
+    n = plants.nq
+    knot = [x[:n] + rng.normal(0, 0.2, n), rng.normal(0, 3, n), rng.normal(0, 30, n)]
+    if which == "theorems":
+        other = [x[:n] + rng.normal(0, 0.2, n), rng.normal(0, 3, n), rng.normal(0, 30, n)]
+        z = np.concatenate([*knot, *other, [0.2], rng.normal(0, 800, 6)])
+        f = MomentumTheorems(plants.plant, (0.05, 0.0), 10)
+    else:
+        z = np.concatenate(knot)
+        f = PointMotion(plants.plant, contact_pair(plants.plant, SupportGoal(), (0.0, 0.0)))
+    J = ExtractGradient(f(InitializeAutoDiff(z)[:, 0]))
+    assert np.abs(J - differences(f, z)).max() < 1e-5 * max(1.0, np.abs(J).max())
+    assert np.abs(J).max() > 1.0  # not a vacuous comparison
+
+
+def test_the_script_refuses_bad_input_in_one_line(tmp_path, capsys):
+    from systems.optimize_support import main
+
+    for argv, message in (
+        (["--knots", "3"], "--knots must be at least 5"),
+        (["--continuation", "2", "3"], "largest first"),
+        (["--power-limit", "-5"], "--power-limit must be a positive power"),
+        (["--H", "nan"], "--H must be a finite number"),
+    ):
+        with pytest.raises(SystemExit) as exit_info:
+            main([*argv, "--out", str(tmp_path / "out")])
+        assert exit_info.value.code == 2
+        assert message in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
