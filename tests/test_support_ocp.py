@@ -98,7 +98,8 @@ def test_the_static_equilibrium_satisfies_every_constraint_and_its_mirror_does_n
     assert max(ok.values()) < 1e-9, ok
     mirror = violations(static_program(plants, x, u, -f))
     assert mirror["knot dynamics"] > 100.0  # scaled rows of 10 N m: the weight's moments
-    assert mirror["contact force unilateral, in the friction cone"] == pytest.approx(m * G)
+    # the force variables are kN (support_ocp.InKilonewtons)
+    assert mirror["contact force unilateral, in the friction cone"] == pytest.approx(m * G / 1e3)
     short = violations(static_program(plants, x, u, 0.9 * f))
     # the CoM's velocity row: -0.1 g T over the interval (0.025 s) in rows of 1 m/s
     assert short["momentum theorems"] == pytest.approx(0.1 * G * 0.025, rel=1e-6)
@@ -157,3 +158,61 @@ def test_the_script_refuses_bad_input_in_one_line(tmp_path, capsys):
         assert exit_info.value.code == 2
         assert message in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_the_knot_dynamics_are_the_synthesis_of_the_same_instant(plants):
+    """At a moving state with the contact point at rest, the hinge accelerations given: the
+    knot's equations of the optimisation (KnotDynamics, PointMotion) solved for the base
+    acceleration, the torques and the force, against the eq. (8) synthesis of the 16-DoF model
+    on the rigid floor (arch held, the point held by a physical constraint) at that instant.
+    Independent codes (RNEA residual rows vs the rank-revealing projection of METHOD eq. 4)."""
+    from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
+
+    from drakesynth.engine.constraints import CoordinateProgram
+    from drakesynth.engine.hermite_programs import HermiteProgram
+    from drakesynth.model.plant import HINGES
+    from drakesynth.optimize.flight_transcription import InverseDynamics, KnotDynamics
+    from drakesynth.optimize.support_ocp import InKilonewtons, PointMotion, contact_pair
+    from drakesynth.phases.rigid_support import RigidSupportConfig, start_sample
+
+    plant, n = plants.plant, plants.nq
+    rng = np.random.default_rng(7)
+    x = on_the_balls_of_the_feet(plants)
+    q = x[:n].copy()
+    act = plants.actuated_v
+    base = np.setdiff1d(np.arange(n), act)
+    pair = contact_pair(plant, SupportGoal(), (0.0, 0.0))
+    motion = PointMotion(plant, pair)
+    v = np.zeros(n)
+    v[act] = rng.normal(0.0, 2.0, len(act))
+    v[base[2]] = 0.8  # a pitch rate; base x, z rates so that the point is at rest
+    Jv = ExtractGradient(motion(InitializeAutoDiff(np.r_[q, v, np.zeros(n)])[:, 0]))[:2, n : 2 * n]
+    v[base[:2]] = np.linalg.solve(
+        Jv[:, base[:2]], -Jv[:, np.r_[base[2], act]] @ v[np.r_[base[2], act]]
+    )
+    a_hinge = rng.normal(0.0, 30.0, len(act))
+    knot = InKilonewtons(KnotDynamics(InverseDynamics(plant, pair), 1.0, True), 2)
+    nu = len(act)
+
+    def rows(w):  # unknowns w = [base acceleration (3), u (nu), f (2, kN)]
+        a = np.zeros(n)
+        a[act], a[base] = a_hinge, w[:3]
+        return np.r_[knot(np.r_[q, v, a, w[3 : 3 + nu], w[3 + nu :]]), motion(np.r_[q, v, a])[2:]]
+
+    w = np.zeros(3 + nu + 2)
+    A = np.array([(rows(w + e) - rows(w - e)) / 2.0 for e in np.eye(len(w))]).T  # linear in w
+    w = np.linalg.solve(A, -rows(w))
+    assert np.abs(rows(w)).max() < 1e-8
+    u_ocp, f_ocp = w[3 : 3 + nu], w[3 + nu :] * 1e3
+    q_full, v_full = plants.to_full(q[None], v[None])
+    programs = []
+    for j, name in enumerate(plants.tau_names):
+        i = plant.GetJointByName(name).position_start()
+        p = HermiteProgram([0.0, 0.1], [q[i], q[i] + 0.1 * v[i]], [v[i], v[i]], [a_hinge[j], 0.0])
+        programs.append(CoordinateProgram(name, p))
+    start = start_sample(np.r_[q_full[0], v_full[0]], programs,
+                         RigidSupportConfig(points={"metatarsal_medial": "xz"}))  # fmt: skip
+    tau = start["tau"][[HINGES.index(nm) for nm in plants.tau_names]]
+    assert np.abs(f_ocp).max() > 100.0 and np.abs(u_ocp).max() > 20.0  # a real load
+    assert start["metatarsal_medial"][[0, 2]] == pytest.approx(f_ocp, abs=1e-6)
+    assert tau == pytest.approx(u_ocp, abs=1e-6)  # measured 1e-9 N, 1e-10 N m

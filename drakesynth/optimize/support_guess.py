@@ -4,7 +4,10 @@ The synthesised push-off (drakesynth.phases.push_off, the 16-DoF model on the sp
 is mapped sample by sample onto the welded flight plant (FlightPlants.to_flight keeps the CoM,
 its velocity and the central momentum), its muscular torques kept, its accelerations mapped
 (the talocalcaneal acceleration added to the base pitch's), and the summed force of the four
-contact points (x, z) taken as the guess of the single contact force.
+contact points (x, z) taken as the guess of the single contact force. ``pinned`` then moves
+each sample so that the optimisation's contact point stands where it does at touchdown, on
+the platform's top: the synthesised foot sinks with the sprung panel (3.5 cm at the showcase's
+peak) and rolls, which the rigid, pinned contact of the optimisation does not.
 """
 
 from __future__ import annotations
@@ -31,3 +34,20 @@ def guess_from_push_off(plants, record, takeoff_time: float) -> tuple[Guess, np.
     u = record.tau[keep][:, [HINGES.index(n) for n in plants.tau_names]]
     lam = sum(f[keep][:, [0, 2]] for f in record.contact_force.values())
     return Guess(t, x[:, :nq], x[:, nq:], a, u), lam
+
+
+def pinned(plants, guess: Guess, contact_point: str, height: float = 0.0) -> Guess:
+    """``guess`` with every sample's base translated so that ``contact_point`` (a name of
+    drakesynth.model.plant.CONTACT_POINTS) is at its first sample's x and at ``height``."""
+    plant = plants.plant
+    ctx = plant.CreateDefaultContext()
+    frame = plant.GetFrameByName(f"contact_{contact_point}")
+    base = plant.GetJointByName("base").position_start()
+    q = guess.q.copy()
+    target = None
+    for k in range(len(q)):
+        plant.SetPositions(ctx, q[k])
+        p = frame.CalcPoseInWorld(ctx).translation()[[0, 2]]
+        target = np.array([p[0], height]) if target is None else target
+        q[k, base : base + 2] += target - p
+    return Guess(guess.t, q, guess.v, guess.a, guess.u)

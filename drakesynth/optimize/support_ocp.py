@@ -17,11 +17,16 @@ collocation midpoint:
     the heel at or above the top (z >= h - 1 mm)
 
 Goal: the touchdown CoM velocity and central angular momentum H (backward +) as given, the
-touchdown posture free within the joint ranges and its hinge rates within
-``touchdown_rate_limit``; at take-off the CoM velocity, H and the hinge angles and rates within
-tolerances of a target take-off state (the one the flight needs), and, with ``H_falls``, the
-momentum at take-off no larger than at touchdown (the paper's Fig. 7). Cost: the peak torque
-ratio (drakesynth.optimize.flight_costs "peak"); optional bound on the total positive power.
+touchdown posture free within the joint ranges (or the hinges at ``touchdown_posture``) and
+its hinge rates within ``touchdown_rate_limit``; at take-off the CoM velocity and H within
+tolerances of a target take-off state (the one the flight needs), the hinge rates within
+``takeoff_rate_limit`` (the flight must stop them inside the ranges), with ``match_posture``
+the target's hinge angles, rates and base pitch too, and, with ``H_falls``, the momentum at
+take-off no larger than at touchdown (the paper's Fig. 7). The contact point is at rest at the
+take-off, as on a rigid floor: a take-off state synthesised on the sprung platform (the foot
+rising with the panel, the toe at 4.6 m/s in the showcase's) cannot be matched whole. Cost:
+the peak torque ratio (drakesynth.optimize.flight_costs "peak"), or "track" (the motion nearest
+the guess's hinge angles: a feasible start); optional bound on the total positive power.
 
 Left out, by construction: the touchdown impact (the contact point arrives at rest, so the
 problem starts just after it), the platform's spring (a rigid top), the foot arch (welded) and
@@ -60,7 +65,8 @@ from drakesynth.optimize.flight_transcription import (
 from drakesynth.optimize.support_theorems import MomentumTheorems
 
 TAU_SCALE, V_SCALE = 10.0, 1.0  # N m and rad/s per scaled dynamics and kinematic row
-F_SCALE = 1000.0  # N, the contact force variables' scaling
+F_SCALE = 1000.0  # N per unit of the contact force variables (kN)
+TRACK_RAD = 0.1  # rad, the unit of the tracking cost
 
 
 @dataclass
@@ -77,6 +83,8 @@ class SupportGoal:
     H_tol: float = 0.5  # kg m^2/s
     angle_tol: float = 0.05  # rad, hinges and base pitch
     rate_tol: float = 1.0  # rad/s, hinges
+    match_posture: bool = False  # also the take-off state's hinge angles, rates, base pitch
+    takeoff_rate_limit: float | None = 10.0  # rad/s, every hinge at take-off
     H_falls: bool = False
     force_free_takeoff: bool = True
     contact_point: str = "metatarsal_medial"
@@ -92,8 +100,10 @@ class SupportOcpConfig:
     touchdown_rate_limit: float = 15.0  # rad/s, every hinge at touchdown
     anatomical_ranges: bool = True
     power_limit_w: float | None = None
-    cost: str = "peak"
-    solver: str = "ipopt"
+    cost: str = "peak"  # a cost of flight_costs, or "track": nearest to the guess's hinges
+    # SNOPT: IPOPT (limited-memory Hessian) ran into 1000 iterations on 7 and 11 knots where
+    # SNOPT solved the 7-knot problem in 24 s (measured)
+    solver: str = "snopt"
     tolerance: float = 1e-6
     optimality: float = 1e-4
     cost_weight: float = 1e-2
@@ -171,6 +181,20 @@ class PointMotion:
         return with_gradient(z, val[self.rows], J[self.rows])
 
 
+class InKilonewtons:
+    """The constraint function ``f`` with its last ``count`` arguments given in kN (the force
+    variables of the program are kN: IPOPT takes no variable scaling, and forces of thousands
+    of N beside angles of radians slowed it, measured)."""
+
+    def __init__(self, f, count: int):
+        self.f, self.count = f, count
+
+    def __call__(self, z):
+        s = np.ones(len(z))
+        s[-self.count :] = F_SCALE
+        return self.f(z * s)
+
+
 def contact_pair(plant, goal: SupportGoal, p_WP) -> PointPair:
     """The contact point (on its foot body) and the platform point p_WP (x, z) it stands on."""
     frame = plant.GetFrameByName(f"contact_{goal.contact_point}")
@@ -180,8 +204,9 @@ def contact_pair(plant, goal: SupportGoal, p_WP) -> PointPair:
 
 class SupportOcp(FlightOcpSolve):
     """The program for one goal, warm-started from ``guess`` and the force samples ``lam``
-    (N_guess, 2) on the guess's times; ``solve()`` returns a FlightSolution whose ``lam`` and
-    ``lam_c`` are the platform's force on the foot at the knots and midpoints."""
+    (N_guess, 2) [N] on the guess's times; ``solve()`` returns a FlightSolution whose ``lam``
+    and ``lam_c`` are the platform's force on the foot [N] at the knots and midpoints (the
+    program's variables are in kN, ``InKilonewtons``)."""
 
     def __init__(self, plants, goal: SupportGoal, config: SupportOcpConfig, guess: Guess, lam):
         self.plants, self.goal, self.config, self.guess = plants, goal, config, guess
@@ -204,9 +229,10 @@ class SupportOcp(FlightOcpSolve):
         self.p_WP = np.array([p_WC0[0], goal.platform_height])
         self.pair = contact_pair(plant, goal, self.p_WP)
         dyn = self.dyn = InverseDynamics(plant, self.pair)
-        knot = KnotDynamics(dyn, TAU_SCALE, True)
-        seg = SegmentCollocation(dyn, N - 1, TAU_SCALE, V_SCALE, True, rows_without_base(plant))
-        theorems = MomentumTheorems(plant, self.p_WP, N - 1)
+        knot = InKilonewtons(KnotDynamics(dyn, TAU_SCALE, True), 2)
+        rows = rows_without_base(plant)
+        seg = InKilonewtons(SegmentCollocation(dyn, N - 1, TAU_SCALE, V_SCALE, True, rows), 2)
+        theorems = InKilonewtons(MomentumTheorems(plant, self.p_WP, N - 1), 6)
         gap, motion = GripGap(dyn), PointMotion(plant, self.pair)
         for k in range(N):
             z = np.concatenate([self.q[k], self.v[k], self.a[k], self.u[k], self.lam[k]])
@@ -218,17 +244,21 @@ class SupportOcp(FlightOcpSolve):
             z = np.concatenate([self.q[k], self.v[k], self.a[k], self.u[k], self.q[k + 1],
                                 self.v[k + 1], self.a[k + 1], self.u[k + 1], [self.T],
                                 self.lam_c[k]])  # fmt: skip
-            zeros = np.zeros(len(seg.rows))
+            zeros = np.zeros(len(rows))
             prog.AddConstraint(seg, zeros, zeros, z, f"collocation@{k}")
             z = np.concatenate([self.q[k], self.v[k], self.a[k], self.q[k + 1], self.v[k + 1],
                                 self.a[k + 1], [self.T], self.lam[k], self.lam_c[k],
                                 self.lam[k + 1]])  # fmt: skip
-            prog.AddConstraint(theorems, np.zeros(5), np.zeros(5), z, f"momentum theorems@{k}")
+            prog.AddConstraint(theorems, np.zeros(3), np.zeros(3), z, f"momentum theorems@{k}")
         self._contact_bounds()
         self._goal_bounds(nq)
         act = plants.actuated_v
-        self.peak = add_cost(prog, config.cost, self.u, self.v[:, act], self.T, self.lower,
-                             self.upper, config.cost_weight)  # fmt: skip
+        if config.cost == "track":
+            self.peak = None
+            self._add_tracking(act)
+        else:
+            self.peak = add_cost(prog, config.cost, self.u, self.v[:, act], self.T, self.lower,
+                                 self.upper, config.cost_weight)  # fmt: skip
         self.power_slack = self.power_slack_c = None
         if config.power_limit_w is not None:
             self.power_slack, self.power_slack_c = add_power_bound(
@@ -238,6 +268,24 @@ class SupportOcp(FlightOcpSolve):
         add_acceleration_regulariser(prog, self.a[:, act], T_guess / (N - 1),
                                      config.cost_weight * config.acceleration_weight)  # fmt: skip
         self._initial_guess(np.asarray(lam, float))
+
+    def _add_tracking(self, act):
+        """sum_k sum_j ((q_kj - q_guess,kj) / TRACK_RAD)^2 over the hinges: the nearest motion
+        to the guess that meets every constraint (a feasible start for the other costs)."""
+        g, N = self.guess, self.config.knots
+        t = np.linspace(g.t[0], g.t[-1], N)
+        qg = np.array([np.interp(t, g.t, col) for col in g.q[:, act].T]).T
+        w = 2.0 * self.config.cost_weight / TRACK_RAD**2
+        for k in range(N):
+            Q = w * np.eye(len(act))
+            self.prog.AddQuadraticCost(Q, -Q @ qg[k], 0.5 * qg[k] @ Q @ qg[k], self.q[k, act])
+
+    def solve(self, progress=print):
+        """FlightOcpSolve.solve with the force (lam, lam_c) back in N."""
+        sol = super().solve(progress)
+        sol.lam *= F_SCALE
+        sol.lam_c *= F_SCALE
+        return sol
 
     def _contact_bounds(self):
         goal, prog = self.goal, self.prog
@@ -261,9 +309,8 @@ class SupportOcp(FlightOcpSolve):
     def _goal_bounds(self, nq):
         plant, goal, config, prog = self.plants.plant, self.goal, self.config, self.prog
         lo_q, hi_q = joint_ranges(plant, config.anatomical_ranges)
-        x1 = goal.takeoff_state
-        if x1 is not None:  # a target outside a range widens it (else its window is empty)
-            x1 = np.asarray(x1, float)
+        x1 = None if goal.takeoff_state is None else np.asarray(goal.takeoff_state, float)
+        if x1 is not None and goal.match_posture:  # a target outside a range widens it
             lo_q, hi_q = np.minimum(lo_q, x1[:nq]), np.maximum(hi_q, x1[:nq])
         lo, hi = torque_bounds(self.plants.tau_names)
         self.lower, self.upper = lo * config.torque_scale, hi * config.torque_scale
@@ -291,10 +338,15 @@ class SupportOcp(FlightOcpSolve):
         lo_e, hi_e = np.full(3, -np.inf), np.full(3, np.inf)
         if goal.H_falls:
             hi_e[2] = goal.H_touchdown / 10.0
+        if goal.takeoff_rate_limit is not None:
+            w = goal.takeoff_rate_limit
+            rates = prog.AddBoundingBoxConstraint(-w, w, self.v[-1, act])
+            rates.evaluator().set_description("take-off hinge rates")
         if x1 is not None:
             ref = cv.value(x1[:nq], x1[nq:])
             tol = np.r_[goal.v_cm_tol, goal.v_cm_tol, goal.H_tol / 10.0]
             lo_e, hi_e = np.maximum(lo_e, ref - tol), np.minimum(hi_e, ref + tol)
+        if x1 is not None and goal.match_posture:
             pitch = plant.GetJointByName("base").position_start() + 2
             names = self.plants.tau_names
             qi = np.r_[pitch, [plant.GetJointByName(n).position_start() for n in names]]
@@ -317,10 +369,9 @@ class SupportOcp(FlightOcpSolve):
         for name in ("q", "v", "a", "u"):
             prog.SetInitialGuess(getattr(self, name), at(t, getattr(g, name)))
         prog.SetInitialGuess(self.T, g.t[-1] - g.t[0])
-        prog.SetInitialGuess(self.lam, at(t, lam))
-        prog.SetInitialGuess(self.lam_c, at(t_c, lam))
-        for var, s in ((self.v, 10.0), (self.a, 100.0), (self.u, 50.0), (self.lam, F_SCALE),
-                       (self.lam_c, F_SCALE)):  # fmt: skip
+        prog.SetInitialGuess(self.lam, at(t, lam) / F_SCALE)
+        prog.SetInitialGuess(self.lam_c, at(t_c, lam) / F_SCALE)
+        for var, s in ((self.v, 10.0), (self.a, 100.0), (self.u, 50.0)):
             for x in var.flat:
                 prog.SetVariableScaling(x, s)
         if self.peak is not None:

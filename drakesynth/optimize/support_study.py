@@ -21,17 +21,19 @@ from drakesynth.optimize.flight_goal import FlightInfeasible
 from drakesynth.optimize.flight_guess import Guess
 from drakesynth.optimize.support_check import agreement, synthesise
 from drakesynth.optimize.support_checks import support_checks
-from drakesynth.optimize.support_guess import guess_from_push_off
+from drakesynth.optimize.support_guess import guess_from_push_off, pinned
 from drakesynth.optimize.support_ocp import SupportGoal, SupportOcp, SupportOcpConfig
 
 DEFAULT_SCALES = (5.0, 3.0, 2.0, 1.5, 1.25, 1.0)
+TRACK_SCALE = 100.0  # x the torque maxima: the feasible start's bound (effectively none)
 
 
 @dataclass
 class Stage:
     scale: float
     status: str
-    iterations: int = 0
+    cost: str = "peak"
+    iterations: int | None = None
     wall_time_s: float = 0.0
     checks: dict | None = None  # support_checks of the solution
     agreement: dict | None = None  # support_check.agreement: [optimisation, synthesis] pairs
@@ -39,7 +41,7 @@ class Stage:
     synthesis: object = None  # RigidSupportRun
 
 
-def touchdown_guess(plants, v_cm, H_back, progress=print):
+def touchdown_guess(plants, v_cm, H_back, contact_point="metatarsal_medial", progress=print):
     """(Guess, force samples) from the packaged push-off synthesised from this touchdown."""
     from drakesynth.phases.push_off import run_push_off
     from drakesynth.studies.push_off_programs import push_off_config
@@ -51,7 +53,8 @@ def touchdown_guess(plants, v_cm, H_back, progress=print):
     if not run.summary.get("took_off"):
         raise StudyError("the packaged push-off does not take off from this touchdown; "
                          "give a touchdown nearer the default (--vx, --vz, --H)")  # fmt: skip
-    return guess_from_push_off(plants, run.record, run.takeoff_time)
+    guess, lam = guess_from_push_off(plants, run.record, run.takeoff_time)
+    return pinned(plants, guess, contact_point), lam
 
 
 def flight_takeoff(plants):
@@ -67,23 +70,32 @@ def solution_guess(sol) -> tuple[Guess, np.ndarray]:
 
 def optimise_support(plants, goal: SupportGoal, config: SupportOcpConfig, guess, lam,
                      scales=DEFAULT_SCALES, check=True, progress=print) -> list[Stage]:  # fmt: skip
-    """Continuation down ``scales`` (module doc); a stage that fails ends it. Returns every
-    stage tried, solved ones with their solution, checks and (``check``) synthesis."""
+    """A feasible start (the motion nearest the guess's hinges that meets every constraint,
+    torques bounded at TRACK_SCALE x), then the continuation down ``scales`` (module doc); a
+    stage that fails ends it. Returns every stage tried, solved ones with their solution,
+    checks and (``check``) synthesis; the feasible start is not checked."""
     stages = []
-    for scale in scales:
-        progress(f"support optimisation at {scale:g} x the torque maxima, {config.knots} knots ...")
-        ocp = SupportOcp(plants, goal, dataclasses.replace(config, torque_scale=scale), guess, lam)
+    for scale, cost in [(TRACK_SCALE, "track")] + [(s, config.cost) for s in scales]:
+        what = "nearest feasible motion" if cost == "track" else f"least {cost}"
+        progress(f"support optimisation, {what} at {scale:g} x the torque maxima, "
+                 f"{config.knots} knots ...")  # fmt: skip
+        stage_config = dataclasses.replace(config, torque_scale=scale, cost=cost)
+        if cost == "track":  # at the guess's contact time (free, it fell to its lower bound)
+            T = float(guess.t[-1] - guess.t[0])
+            stage_config = dataclasses.replace(stage_config, duration_bounds=(T, T))
+        ocp = SupportOcp(plants, goal, stage_config, guess, lam)
         try:
             sol = ocp.solve(progress=progress)
         except FlightInfeasible as err:
             progress(f"  {scale:g} x: {str(err).splitlines()[0][:300]}")
-            stages.append(Stage(scale, str(err).split(";")[0]))
+            stages.append(Stage(scale, str(err).split(";")[0], cost))
             break
-        stage = Stage(scale, sol.status, sol.iterations, sol.wall_time,
+        # SNOPT's print file stays empty through Drake here, so no iteration count (None)
+        stage = Stage(scale, sol.status, cost, sol.iterations or None, sol.wall_time,
                       support_checks(plants, sol, ocp.p_WP), solution=sol)  # fmt: skip
-        progress(f"  solved in {sol.iterations} iterations ({sol.wall_time:.0f} s): peak "
+        progress(f"  solved in {sol.wall_time:.0f} s: peak "
                  f"{max(stage.checks['peak_torque_ratio'].values()):.2f} x")  # fmt: skip
-        if check:
+        if check and cost != "track":
             stage.synthesis = synthesise(plants, sol, goal.contact_point, goal.mu)
             stage.agreement = agreement(plants, sol, ocp.p_WP, stage.synthesis)
             a = stage.agreement
@@ -96,7 +108,7 @@ def optimise_support(plants, goal: SupportGoal, config: SupportOcpConfig, guess,
 
 
 def best_stage(stages) -> Stage | None:
-    solved = [s for s in stages if s.solution is not None]
+    solved = [s for s in stages if s.solution is not None and s.cost != "track"]
     return min(solved, key=lambda s: s.scale) if solved else None
 
 

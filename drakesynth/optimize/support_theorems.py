@@ -3,17 +3,20 @@
 In support the platform's force f = (f_x, f_z) at the fixed point p_WP and gravity are the only
 external forces, so over every collocation interval [t_k, t_k + h]
 
-    p_WCm(t_k+1) - p_WCm(t_k) = int v_WCm dt,
     m (v_WCm(t_k+1) - v_WCm(t_k)) = int (f + m g) dt,
     H(t_k+1) - H(t_k) = int ((p_WP - p_WCm) x f)_y dt           (H about the CoM, world y)
 
 each integral by Simpson's rule on the interval's knots and its Hermite-Simpson midpoint (the
 state there from the transcription's cubics, drakesynth.optimize.flight_transcription; the
 force there is the midpoint's own multiplier). As in the flight (flight_invariants), the
-midpoint base rows of the collocation are replaced by these 5 rows: the base rows only meet the
-theorems to the truncation error of the CoM (nonlinear in q), which an optimiser exploits. On a
-5-knot static hold without them the optimised force averaged 1.9 body weights while the CoM
-ended at rest, and the torques fell to an eighth of the equilibrium's (measured).
+midpoint base rows of the collocation (x, z kinematic; x, z, pitch dynamic) are replaced by
+these 3 rows: the base rows only meet the theorems to the truncation error of the CoM (nonlinear
+in q), which an optimiser exploits. On a 5-knot static hold without them the optimised force
+averaged 1.9 body weights while the CoM ended at rest, and the torques fell to an eighth of the
+equilibrium's (measured). The CoM position's row, p_WCm(t_k+1) - p_WCm(t_k) = int v_WCm dt, is
+left out: with the contact point held at the knots in position, velocity and acceleration it
+is implied to the truncation error, and with it the equality rows lost rank (10 of 273 rows
+below 1e-6 of the largest singular value on 7 knots; IPOPT's multipliers diverged, measured).
 """
 
 from __future__ import annotations
@@ -26,7 +29,7 @@ from drakesynth.optimize.flight_transcription import cubic_midpoint, float_value
 
 class MomentumTheorems:
     """Constraint function on [q0, v0, a0, q1, v1, a1, T, f0, f_c, f1] of one interval of
-    ``intervals``: the 5 rows of the module doc, scaled (0.1 m, 1 m/s, 10 kg m^2/s)."""
+    ``intervals``: the 3 rows of the module doc, scaled (1 m/s, 10 kg m^2/s)."""
 
     def __init__(self, plant, p_WP, intervals: int):
         self.plant, self.ctx = plant, plant.CreateDefaultContext()
@@ -72,12 +75,6 @@ class MomentumTheorems:
         weights = (1.0, 4.0, 1.0)
         r = np.zeros(5)
         J = np.zeros((5, w))
-        # CoM position: p1 - p0 - h/6 sum w_i v_i
-        vsum = sum(wi * c[2:4] for wi, c in zip(weights, points, strict=True))
-        r[0:2] = c1[0:2] - c0[0:2] - h / 6 * vsum
-        dvsum = sum(wi * d[2:4] for wi, d in zip(weights, D, strict=True))
-        J[0:2] = D1[0:2] - D0[0:2] - h / 6 * dvsum
-        J[0:2, iT] -= vsum / (6 * n)
         # CoM velocity: v1 - v0 - h/6 sum w_i f_i / m - g h
         fsum = sum(wi * f for wi, f in zip(weights, forces, strict=True))
         r[2:4] = c1[2:4] - c0[2:4] - h / 6 * fsum / self.m - self.g * h
@@ -95,4 +92,4 @@ class MomentumTheorems:
         r[4] = c1[4] - c0[4] - h / 6 * Msum
         J[4] = D1[4] - D0[4] - h / 6 * dM
         J[4, iT] -= Msum / (6 * n)
-        return with_gradient(z, r / self.scale, J / self.scale[:, None])
+        return with_gradient(z, r[2:] / self.scale[2:], J[2:] / self.scale[2:, None])

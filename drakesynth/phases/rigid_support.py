@@ -165,6 +165,16 @@ class _Stage:
             rows[point].append(f)
 
 
+def start_sample(x0, programs, config: RigidSupportConfig | None = None) -> dict:
+    """The synthesis at the start state ``x0`` (t = 0), before any step: ``tau`` (13,) in
+    HINGES order, ``vdot`` (16,) and each held point's floor reaction (3,) by name."""
+    config = config or RigidSupportConfig()
+    stage = _Stage(np.asarray(x0, float), 0.0, list(config.points), programs, config)
+    rows = {k: [] for k in ("t", "x", "vdot", "tau", "res", *config.points)}
+    stage.sample(rows)
+    return {k: v[0] for k, v in rows.items() if k not in ("t", "x", "res")}
+
+
 def simulate_rigid_support(x0, programs, config: RigidSupportConfig | None = None):
     """From state ``x0`` at t = 0 with the held points (default heel and toe) on the floor
     until the last one leaves it.
