@@ -216,3 +216,30 @@ def test_the_knot_dynamics_are_the_synthesis_of_the_same_instant(plants):
     assert np.abs(f_ocp).max() > 100.0 and np.abs(u_ocp).max() > 20.0  # a real load
     assert start["metatarsal_medial"][[0, 2]] == pytest.approx(f_ocp, abs=1e-6)
     assert tau == pytest.approx(u_ocp, abs=1e-6)  # measured 1e-9 N, 1e-10 N m
+
+
+@pytest.mark.slow
+def test_the_study_on_a_coarse_grid_writes_an_admissible_push_off(tmp_path):
+    """systems/optimize_support.py on 7 knots at 5 x: the feasible start, one solved stage, its
+    synthesis, the folder; the force never pulls, stays in the cone, and the touchdown and
+    take-off the goal asks for are met."""
+    import json
+
+    from systems.optimize_support import main
+
+    out = tmp_path / "support"
+    assert main(["--knots", "7", "--continuation", "5", "--out", str(out)]) == 0
+    summary = json.loads((out / "support_ocp.json").read_text())
+    assert [s["cost"] for s in summary["stages"]] == ["track", "peak"]
+    stage = summary["stages"][1]
+    checks = stage["checks"]
+    assert checks["least_normal_force_n"] >= -1e-3
+    assert checks["largest_friction_ratio"] <= 1.0 + 1e-6
+    assert checks["v_cm_touchdown"] == pytest.approx([-3.81, -0.5], abs=1e-4)
+    assert checks["H_touchdown"] == pytest.approx(49.4, abs=1e-3)
+    assert checks["v_cm_takeoff"] == pytest.approx([-0.94, 3.94], abs=0.05)
+    assert max(checks["peak_torque_ratio"].values()) <= 5.0 + 1e-4
+    assert checks["linear_momentum_theorem_rel"] < 1e-4
+    assert stage["agreement"]["contact_time_s"][1] > 0.0
+    for name in ("support_ocp.npz", "support_ocp.png", "synthesis/motion.npz"):
+        assert (out / name).exists()

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from drakesynth.errors import StudyError
-from drakesynth.optimize.flight_goal import FlightInfeasible
+from drakesynth.optimize.flight_goal import FlightInfeasible, violation_summary
 from drakesynth.optimize.flight_guess import Guess
 from drakesynth.optimize.support_check import agreement, synthesise
 from drakesynth.optimize.support_checks import support_checks
@@ -80,15 +80,13 @@ def optimise_support(plants, goal: SupportGoal, config: SupportOcpConfig, guess,
         progress(f"support optimisation, {what} at {scale:g} x the torque maxima, "
                  f"{config.knots} knots ...")  # fmt: skip
         stage_config = dataclasses.replace(config, torque_scale=scale, cost=cost)
-        if cost == "track":  # at the guess's contact time (free, it fell to its lower bound)
-            T = float(guess.t[-1] - guess.t[0])
-            stage_config = dataclasses.replace(stage_config, duration_bounds=(T, T))
         ocp = SupportOcp(plants, goal, stage_config, guess, lam)
         try:
             sol = ocp.solve(progress=progress)
         except FlightInfeasible as err:
-            progress(f"  {scale:g} x: {str(err).splitlines()[0][:300]}")
-            stages.append(Stage(scale, str(err).split(";")[0], cost))
+            why = f"{err.status}; violated: {violation_summary(err.names)}"
+            progress(f"  {scale:g} x: no motion found ({why[:300]})")
+            stages.append(Stage(scale, why, cost))
             break
         # SNOPT's print file stays empty through Drake here, so no iteration count (None)
         stage = Stage(scale, sol.status, cost, sol.iterations or None, sol.wall_time,
