@@ -30,6 +30,7 @@ from drakesynth.optimize.support_ocp import SupportGoal, SupportOcpConfig  # noq
 from drakesynth.optimize.support_study import (  # noqa: E402
     DEFAULT_SCALES,
     best_stage,
+    finite,
     flight_takeoff,
     optimise_support,
     stage_json,
@@ -70,6 +71,8 @@ def run(out=None, scales=DEFAULT_SCALES, check=True, progress=print, command=Non
         "stages": [stage_json(s) for s in stages],
         "command": command,
     }
+    if not finite(summary):
+        raise StudyError("the study produced a non-finite number; nothing was written")
     if out is not None:
         write_support_study(out, plants, summary, best, progress=progress)
     return stages, summary

@@ -113,8 +113,36 @@ def test_the_touchdown_the_goal_asks_for_is_a_constraint(plants):
         SupportOcp(plants, SupportGoal(), SupportOcpConfig(knots=2), guess, np.zeros((3, 2)))
     ocp = SupportOcp(plants, SupportGoal(), SupportOcpConfig(knots=3), guess, np.zeros((3, 2)))
     names = {b.evaluator().get_description() for b in ocp.prog.GetAllConstraints()}
-    assert "touchdown: CoM velocity and momentum" in names
     assert "take-off: contact force vanished" in names
+    wanted = "touchdown: CoM velocity and momentum"
+    bindings = ocp.prog.GetAllConstraints()
+    (touchdown,) = [b for b in bindings if b.evaluator().get_description() == wanted]
+    e = touchdown.evaluator()
+    assert e.lower_bound() == pytest.approx([-3.81, -0.5, 4.94])  # H in rows of 10 kg m^2/s
+    assert np.array_equal(e.lower_bound(), e.upper_bound())
+    at_rest = ocp.prog.EvalBinding(
+        touchdown, ocp.prog.GetInitialGuess(ocp.prog.decision_variables())
+    )
+    assert at_rest == pytest.approx([0.0, 0.0, 0.0], abs=1e-9)  # the guess is at rest
+
+
+def test_a_momentum_that_cannot_fall_is_refused_in_one_line(plants):
+    from drakesynth.errors import StudyError
+
+    x = on_the_balls_of_the_feet(plants)
+    moving = x.copy()
+    moving[plants.nq + plants.plant.GetJointByName("base").velocity_start() + 2] = 20.0
+    from drakesynth.optimize.support_constraints import CentroidalVelocity
+
+    H_back = (
+        10 * CentroidalVelocity(plants.plant).value(moving[: plants.nq], moving[plants.nq :])[2]
+    )
+    assert H_back > 60.0  # a take-off above the touchdown's 49.4
+    guess = Guess(np.linspace(0.0, 0.1, 3), np.tile(x[: plants.nq], (3, 1)),
+                  *(np.zeros((3, n)) for n in (12, 12, 9)))  # fmt: skip
+    goal = SupportGoal(H_touchdown=49.4, takeoff_state=moving, H_falls=True)
+    with pytest.raises(StudyError, match="give a touchdown momentum above the take-off's"):
+        SupportOcp(plants, goal, SupportOcpConfig(knots=3), guess, np.zeros((3, 2)))
 
 
 def differences(f, z, eps=1e-6):
@@ -125,7 +153,7 @@ def differences(f, z, eps=1e-6):
 def test_the_analytic_jacobians_match_central_differences(plants, which):
     from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
 
-    from drakesynth.optimize.support_ocp import PointMotion, contact_pair
+    from drakesynth.optimize.support_constraints import PointMotion, contact_pair
     from drakesynth.optimize.support_theorems import MomentumTheorems
 
     rng = np.random.default_rng(3)
@@ -138,9 +166,10 @@ def test_the_analytic_jacobians_match_central_differences(plants, which):
         f = MomentumTheorems(plants.plant, (0.05, 0.0), 10)
     else:
         z = np.concatenate(knot)
-        f = PointMotion(plants.plant, contact_pair(plants.plant, SupportGoal(), (0.0, 0.0)))
+        f = PointMotion(plants.plant, contact_pair(plants.plant, "metatarsal_medial", (0.0, 0.0)))
     J = ExtractGradient(f(InitializeAutoDiff(z)[:, 0]))
-    assert np.abs(J - differences(f, z)).max() < 1e-5 * max(1.0, np.abs(J).max())
+    # measured 2e-8 at most; the smallest entries (the force columns) are about 5e-5
+    assert np.abs(J - differences(f, z)).max() < 1e-7
     assert np.abs(J).max() > 1.0  # not a vacuous comparison
 
 
@@ -172,7 +201,7 @@ def test_the_knot_dynamics_are_the_synthesis_of_the_same_instant(plants):
     from drakesynth.engine.hermite_programs import HermiteProgram
     from drakesynth.model.plant import HINGES
     from drakesynth.optimize.flight_transcription import InverseDynamics, KnotDynamics
-    from drakesynth.optimize.support_ocp import InKilonewtons, PointMotion, contact_pair
+    from drakesynth.optimize.support_constraints import InKilonewtons, PointMotion, contact_pair
     from drakesynth.phases.rigid_support import RigidSupportConfig, start_sample
 
     plant, n = plants.plant, plants.nq
@@ -181,7 +210,7 @@ def test_the_knot_dynamics_are_the_synthesis_of_the_same_instant(plants):
     q = x[:n].copy()
     act = plants.actuated_v
     base = np.setdiff1d(np.arange(n), act)
-    pair = contact_pair(plant, SupportGoal(), (0.0, 0.0))
+    pair = contact_pair(plant, "metatarsal_medial", (0.0, 0.0))
     motion = PointMotion(plant, pair)
     v = np.zeros(n)
     v[act] = rng.normal(0.0, 2.0, len(act))
@@ -204,6 +233,20 @@ def test_the_knot_dynamics_are_the_synthesis_of_the_same_instant(plants):
     w = np.linalg.solve(A, -rows(w))
     assert np.abs(rows(w)).max() < 1e-8
     u_ocp, f_ocp = w[3 : 3 + nu], w[3 + nu :] * 1e3
+    # the solved knot obeys the momentum theorems: m a_cm = f + m g, dH_y/dt = ((p_WP - p_cm) x f)_y
+    from drakesynth.optimize.flight_invariants import centroidal
+
+    a_all = np.zeros(n)
+    a_all[act], a_all[base] = a_hinge, w[:3]
+    ctx, dt = plant.CreateDefaultContext(), 1e-6
+    c_plus = centroidal(plant, ctx, q + v * dt, v + a_all * dt)
+    c_minus = centroidal(plant, ctx, q - v * dt, v - a_all * dt)
+    rate = (c_plus - c_minus) / (2 * dt)
+    c = centroidal(plant, ctx, q, v)
+    m = plant.CalcTotalMass(ctx)
+    assert m * rate[2:4] == pytest.approx(f_ocp + m * np.array([0.0, -G]), abs=1e-3)
+    r = -c[0:2]  # the point is at the origin
+    assert rate[4] == pytest.approx(r[1] * f_ocp[0] - r[0] * f_ocp[1], abs=1e-3)
     q_full, v_full = plants.to_full(q[None], v[None])
     programs = []
     for j, name in enumerate(plants.tau_names):

@@ -25,8 +25,8 @@ G_ACC = 9.81
 
 
 def _simpson(y0, yc, y1, h):
-    return float(np.sum(h / 6.0 * (y0 + 4.0 * yc + y1), axis=0)) if np.ndim(y0) == 1 else (
-        np.sum(h / 6.0 * (y0 + 4.0 * yc + y1), axis=0))  # fmt: skip
+    """Sum over the intervals of Simpson's rule: rows of knots 0..N-2, midpoints, 1..N-1."""
+    return np.sum(h / 6.0 * (y0 + 4.0 * yc + y1), axis=0)
 
 
 def support_checks(plants, sol, p_WP) -> dict:
@@ -51,7 +51,7 @@ def support_checks(plants, sol, p_WP) -> dict:
         r = np.asarray(p_WP)[None, :] - c[:, 0:2]
         return r[:, 1] * force[:, 0] - r[:, 0] * force[:, 1]
 
-    ang = _simpson(moment(cen[:-1], f[:-1]), moment(cen_c, f_c), moment(cen[1:], f[1:]), h)
+    ang = float(_simpson(moment(cen[:-1], f[:-1]), moment(cen_c, f_c), moment(cen[1:], f[1:]), h))
     dH = cen[-1, 4] - cen[0, 4]
     fz = np.r_[f[:, 1], f_c[:, 1]]
     fx = np.r_[f[:, 0], f_c[:, 0]]

@@ -30,7 +30,8 @@ def guess_from_push_off(plants, record, takeoff_time: float) -> tuple[Guess, np.
     a = np.zeros((len(t), plants.plant.num_velocities()))
     a[:, plants.v_index] = record.vdot[keep][:, plants.v_map]
     tc_v = plants.full.GetJointByName("talocalcaneal").velocity_start()
-    a[:, plants.theta_q] += record.vdot[keep][:, tc_v]  # nq = nv: pitch slot in both
+    pitch_v = plants.plant.GetJointByName("base").velocity_start() + 2
+    a[:, pitch_v] += record.vdot[keep][:, tc_v]
     u = record.tau[keep][:, [HINGES.index(n) for n in plants.tau_names]]
     lam = sum(f[keep][:, [0, 2]] for f in record.contact_force.values())
     return Guess(t, x[:, :nq], x[:, nq:], a, u), lam

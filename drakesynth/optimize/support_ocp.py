@@ -42,30 +42,32 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.solvers import MathematicalProgram
 
+from drakesynth.errors import StudyError
 from drakesynth.model.plant import contact_frames as feet_names
 from drakesynth.model.torque_limits import torque_bounds
 from drakesynth.optimize.flight_constraints import FeetHeights, add_power_bound, joint_ranges
 from drakesynth.optimize.flight_costs import add_acceleration_regulariser, add_cost
 from drakesynth.optimize.flight_guess import Guess
-from drakesynth.optimize.flight_invariants import centroidal
 from drakesynth.optimize.flight_solve import FlightOcpSolve
 from drakesynth.optimize.flight_transcription import (
     GripGap,
     InverseDynamics,
     KnotDynamics,
-    PointPair,
     SegmentCollocation,
-    float_values,
     rows_without_base,
-    with_gradient,
+)
+from drakesynth.optimize.support_constraints import (
+    F_SCALE,
+    CentroidalVelocity,
+    InKilonewtons,
+    PointMotion,
+    contact_pair,
 )
 from drakesynth.optimize.support_theorems import MomentumTheorems
 
 TAU_SCALE, V_SCALE = 10.0, 1.0  # N m and rad/s per scaled dynamics and kinematic row
-F_SCALE = 1000.0  # N per unit of the contact force variables (kN)
 TRACK_RAD = 0.1  # rad, the unit of the tracking cost
 
 
@@ -84,7 +86,7 @@ class SupportGoal:
     angle_tol: float = 0.05  # rad, hinges and base pitch
     rate_tol: float = 1.0  # rad/s, hinges
     match_posture: bool = False  # also the take-off state's hinge angles, rates, base pitch
-    takeoff_rate_limit: float | None = 10.0  # rad/s, every hinge at take-off
+    takeoff_rate_limit: float | None = 10.0  # rad/s, every hinge at take-off (not with match)
     H_falls: bool = False
     force_free_takeoff: bool = True
     contact_point: str = "metatarsal_medial"
@@ -113,95 +115,6 @@ class SupportOcpConfig:
     solver_options: dict = field(default_factory=dict)
 
 
-class CentroidalVelocity:
-    """Constraint function on [q, v]: (v_WCm x, z [m/s], H backward [kg m^2/s] / 10)."""
-
-    EPS_Q = 1e-6
-
-    def __init__(self, plant):
-        self.plant, self.ctx = plant, plant.CreateDefaultContext()
-        self.nq = plant.num_positions()
-
-    def value(self, q, v):
-        c = centroidal(self.plant, self.ctx, q, v)
-        return np.r_[c[2:4], -c[4] / 10.0]
-
-    def __call__(self, z):
-        zv = float_values(z)
-        q, v = zv[: self.nq], zv[self.nq :]
-        J = np.empty((3, len(zv)))
-        for i in range(len(zv)):  # q by central differences; linear in v, so exact there
-            e = np.zeros(len(zv))
-            e[i] = self.EPS_Q if i < self.nq else 1.0
-            J[:, i] = (self.value(*np.split(zv + e, [self.nq])) -
-                       self.value(*np.split(zv - e, [self.nq]))) / (2 * e[i])  # fmt: skip
-        return with_gradient(z, self.value(q, v), J)
-
-
-class PointMotion:
-    """Constraint function on [q, v, a]: the contact point's world (x, z) velocity G(q) v and
-    acceleration G(q) a + Gdot v [m/s, m/s^2] (the pin's derivatives, held zero at every knot
-    as in Posa, Kuindersma and Tedrake 2016: with the position held at the knots only, the
-    point slid out and back between them, measured). ``rows`` picks 0-2 (velocity), 2-4
-    (acceleration) or both."""
-
-    EPS_Q = 1e-6
-
-    def __init__(self, plant, pair: PointPair, rows=slice(0, 4)):
-        self.plant, self.ctx = plant, plant.CreateDefaultContext()
-        self.nq = plant.num_positions()
-        self.frame = plant.GetBodyByName(pair.body_a).body_frame()
-        self.p_AQ = np.asarray(pair.p_AQ, float)
-        self.rows = rows
-
-    def value(self, q, v, a):
-        plant, ctx, W = self.plant, self.ctx, self.plant.world_frame()
-        plant.SetPositions(ctx, q)
-        plant.SetVelocities(ctx, v)
-        G = plant.CalcJacobianTranslationalVelocity(
-            ctx, JacobianWrtVariable.kV, self.frame, self.p_AQ, W, W
-        )[[0, 2]]
-        bias = plant.CalcBiasTranslationalAcceleration(
-            ctx, JacobianWrtVariable.kV, self.frame, self.p_AQ, W, W
-        )[[0, 2], 0]
-        return np.r_[G @ v, G @ a + bias], G
-
-    def __call__(self, z):
-        zv = float_values(z)
-        nq = self.nq
-        q, v, a = zv[:nq], zv[nq : 2 * nq], zv[2 * nq :]
-        val, G = self.value(q, v, a)
-        J = np.zeros((4, len(zv)))
-        for i in range(2 * nq):  # q: central differences; v: quadratic, so exact with unit steps
-            e = np.zeros(len(zv))
-            e[i] = self.EPS_Q if i < nq else 1.0
-            J[:, i] = (self.value(*np.split(zv + e, [nq, 2 * nq]))[0]
-                       - self.value(*np.split(zv - e, [nq, 2 * nq]))[0]) / (2 * e[i])  # fmt: skip
-        J[2:4, 2 * nq :] = G
-        return with_gradient(z, val[self.rows], J[self.rows])
-
-
-class InKilonewtons:
-    """The constraint function ``f`` with its last ``count`` arguments given in kN (the force
-    variables of the program are kN: IPOPT takes no variable scaling, and forces of thousands
-    of N beside angles of radians slowed it, measured)."""
-
-    def __init__(self, f, count: int):
-        self.f, self.count = f, count
-
-    def __call__(self, z):
-        s = np.ones(len(z))
-        s[-self.count :] = F_SCALE
-        return self.f(z * s)
-
-
-def contact_pair(plant, goal: SupportGoal, p_WP) -> PointPair:
-    """The contact point (on its foot body) and the platform point p_WP (x, z) it stands on."""
-    frame = plant.GetFrameByName(f"contact_{goal.contact_point}")
-    p_BC = frame.GetFixedPoseInBodyFrame().translation()
-    return PointPair(frame.body().name(), p_BC, "world", np.array([p_WP[0], 0.0, p_WP[1]]))
-
-
 class SupportOcp(FlightOcpSolve):
     """The program for one goal, warm-started from ``guess`` and the force samples ``lam``
     (N_guess, 2) [N] on the guess's times; ``solve()`` returns a FlightSolution whose ``lam``
@@ -227,7 +140,7 @@ class SupportOcp(FlightOcpSolve):
         frame = plant.GetFrameByName(f"contact_{goal.contact_point}")
         p_WC0 = frame.CalcPoseInWorld(ctx).translation()
         self.p_WP = np.array([p_WC0[0], goal.platform_height])
-        self.pair = contact_pair(plant, goal, self.p_WP)
+        self.pair = contact_pair(plant, goal.contact_point, self.p_WP)
         dyn = self.dyn = InverseDynamics(plant, self.pair)
         knot = InKilonewtons(KnotDynamics(dyn, TAU_SCALE, True), 2)
         rows = rows_without_base(plant)
@@ -338,7 +251,7 @@ class SupportOcp(FlightOcpSolve):
         lo_e, hi_e = np.full(3, -np.inf), np.full(3, np.inf)
         if goal.H_falls:
             hi_e[2] = goal.H_touchdown / 10.0
-        if goal.takeoff_rate_limit is not None:
+        if goal.takeoff_rate_limit is not None and not goal.match_posture:
             w = goal.takeoff_rate_limit
             rates = prog.AddBoundingBoxConstraint(-w, w, self.v[-1, act])
             rates.evaluator().set_description("take-off hinge rates")
@@ -356,6 +269,12 @@ class SupportOcp(FlightOcpSolve):
             iv = nq + act
             rates = prog.AddBoundingBoxConstraint(x1[iv] - r_tol, x1[iv] + r_tol, self.v[-1, act])
             rates.evaluator().set_description("take-off hinge rates")
+        if np.any(lo_e > hi_e):
+            raise StudyError(
+                f"the take-off needs H = {10 * lo_e[2]:.1f}-{10 * hi_e[2]:.1f} kg m^2/s at most "
+                f"{10 * hi_e[2]:.1f} (H_falls: no more than at touchdown): give a touchdown "
+                "momentum above the take-off's (--H) or drop --H-falls"
+            )
         prog.AddConstraint(cv, lo_e, hi_e, end, "take-off: CoM velocity and momentum")
 
     def _initial_guess(self, lam):

@@ -5,7 +5,7 @@ From a touchdown (CoM velocity, central momentum) to the take-off of the package
 torque ratio: the eq. (8) synthesis of the packaged push-off from that touchdown is the first
 guess (drakesynth.optimize.support_guess); the torque bound is lowered stage by stage, each
 solution the next stage's guess, until a stage fails; every solved stage's programs are
-synthesised on the rigid floor (drakesynth.optimize.support_check) and compared.
+synthesised on the rigid floor (drakesynth.optimize.support_synthesis) and compared.
 """
 
 from __future__ import annotations
@@ -19,10 +19,10 @@ import numpy as np
 from drakesynth.errors import StudyError
 from drakesynth.optimize.flight_goal import FlightInfeasible, violation_summary
 from drakesynth.optimize.flight_guess import Guess
-from drakesynth.optimize.support_check import agreement, synthesise
 from drakesynth.optimize.support_checks import support_checks
 from drakesynth.optimize.support_guess import guess_from_push_off, pinned
 from drakesynth.optimize.support_ocp import SupportGoal, SupportOcp, SupportOcpConfig
+from drakesynth.optimize.support_synthesis import agreement, synthesise
 
 DEFAULT_SCALES = (5.0, 3.0, 2.0, 1.5, 1.25, 1.0)
 TRACK_SCALE = 100.0  # x the torque maxima: the feasible start's bound (effectively none)
@@ -30,18 +30,23 @@ TRACK_SCALE = 100.0  # x the torque maxima: the feasible start's bound (effectiv
 
 @dataclass
 class Stage:
+    """One solve of the study: its torque scale, solver status, cost ("track" or the
+    continuation's), and for a solved one the checks (support_checks), the agreement of the
+    synthesis of its programs (support_synthesis.agreement) and both objects."""
+
     scale: float
     status: str
     cost: str = "peak"
     iterations: int | None = None
     wall_time_s: float = 0.0
     checks: dict | None = None  # support_checks of the solution
-    agreement: dict | None = None  # support_check.agreement: [optimisation, synthesis] pairs
+    agreement: dict | None = None  # support_synthesis.agreement: [optimisation, synthesis] pairs
     solution: object = None  # FlightSolution (not written to JSON)
     synthesis: object = None  # RigidSupportRun
 
 
-def touchdown_guess(plants, v_cm, H_back, contact_point="metatarsal_medial", progress=print):
+def touchdown_guess(plants, v_cm, H_back, contact_point="metatarsal_medial", height=0.0,
+                    progress=print):  # fmt: skip
     """(Guess, force samples) from the packaged push-off synthesised from this touchdown."""
     from drakesynth.phases.push_off import run_push_off
     from drakesynth.studies.push_off_programs import push_off_config
@@ -54,7 +59,7 @@ def touchdown_guess(plants, v_cm, H_back, contact_point="metatarsal_medial", pro
         raise StudyError("the packaged push-off does not take off from this touchdown; "
                          "give a touchdown nearer the default (--vx, --vz, --H)")  # fmt: skip
     guess, lam = guess_from_push_off(plants, run.record, run.takeoff_time)
-    return pinned(plants, guess, contact_point), lam
+    return pinned(plants, guess, contact_point, height), lam
 
 
 def flight_takeoff(plants):
@@ -65,6 +70,7 @@ def flight_takeoff(plants):
 
 
 def solution_guess(sol) -> tuple[Guess, np.ndarray]:
+    """A solution as the next stage's (Guess, force samples [N])."""
     return Guess(sol.t - sol.t[0], sol.q, sol.v, sol.a, sol.u), sol.lam
 
 
@@ -94,7 +100,14 @@ def optimise_support(plants, goal: SupportGoal, config: SupportOcpConfig, guess,
         progress(f"  solved in {sol.wall_time:.0f} s: peak "
                  f"{max(stage.checks['peak_torque_ratio'].values()):.2f} x")  # fmt: skip
         if check and cost != "track":
-            stage.synthesis = synthesise(plants, sol, goal.contact_point, goal.mu)
+            try:
+                stage.synthesis = synthesise(plants, sol, goal.contact_point, goal.mu)
+            except StudyError as err:  # the stage's solution is kept, the failure reported
+                stage.agreement = {"synthesis_failed": str(err).splitlines()[0]}
+                progress(f"  synthesis of its programs failed: {stage.agreement}")
+                stages.append(stage)
+                guess, lam = solution_guess(sol)
+                continue
             stage.agreement = agreement(plants, sol, ocp.p_WP, stage.synthesis)
             a = stage.agreement
             ct, H, peak = a["contact_time_s"], a["H_takeoff"], a["peak_torque_ratio"]
@@ -106,11 +119,13 @@ def optimise_support(plants, goal: SupportGoal, config: SupportOcpConfig, guess,
 
 
 def best_stage(stages) -> Stage | None:
+    """The solved stage at the lowest torque scale (the feasible start excluded)."""
     solved = [s for s in stages if s.solution is not None and s.cost != "track"]
     return min(solved, key=lambda s: s.scale) if solved else None
 
 
 def stage_json(stage: Stage) -> dict:
+    """The stage as JSON data (without its solution and synthesis objects)."""
     out = {k: v for k, v in dataclasses.asdict(stage).items()
            if k not in ("solution", "synthesis")}  # fmt: skip
     if out["checks"]:

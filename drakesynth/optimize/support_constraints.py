@@ -1,0 +1,97 @@
+"""Constraint functions of the support optimisation (drakesynth.optimize.support_ocp): the
+touchdown's and take-off's CoM velocity and central momentum, the held contact point's
+velocity and acceleration, the force variables in kN, and the point pair of the contact."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from drakesynth.optimize.flight_invariants import centroidal_jacobian
+from drakesynth.optimize.flight_transcription import PointPair, float_values, with_gradient
+
+F_SCALE = 1000.0  # N per unit of the contact force variables (kN)
+
+
+class CentroidalVelocity:
+    """Constraint function on [q, v]: (v_WCm x, z [m/s], H backward [kg m^2/s] / 10)."""
+
+    SCALE = np.array([1.0, 1.0, -0.1])  # H_back = -H_y, rows of 10 kg m^2/s
+
+    def __init__(self, plant):
+        self.plant, self.ctx = plant, plant.CreateDefaultContext()
+        self.nq = plant.num_positions()
+
+    def value(self, q, v):
+        c, _ = centroidal_jacobian(self.plant, self.ctx, q, v)
+        return c[2:5] * self.SCALE
+
+    def __call__(self, z):
+        zv = float_values(z)
+        c, J = centroidal_jacobian(self.plant, self.ctx, zv[: self.nq], zv[self.nq :])
+        return with_gradient(z, c[2:5] * self.SCALE, J[2:5] * self.SCALE[:, None])
+
+
+class PointMotion:
+    """Constraint function on [q, v, a]: the contact point's world (x, z) velocity G(q) v and
+    acceleration G(q) a + Gdot v [m/s, m/s^2] (the pin's derivatives, held zero at every knot
+    as in Posa, Kuindersma and Tedrake 2016: with the position held at the knots only, the
+    point slid out and back between them, measured). ``rows`` picks 0-2 (velocity), 2-4
+    (acceleration) or both."""
+
+    EPS_Q = 1e-6
+
+    def __init__(self, plant, pair: PointPair, rows=slice(0, 4)):
+        self.plant, self.ctx = plant, plant.CreateDefaultContext()
+        self.nq, self.nv = plant.num_positions(), plant.num_velocities()
+        self.frame = plant.GetBodyByName(pair.body_a).body_frame()
+        self.p_AQ = np.asarray(pair.p_AQ, float)
+        self.rows = rows
+
+    def value(self, q, v, a):
+        plant, ctx, W = self.plant, self.ctx, self.plant.world_frame()
+        plant.SetPositions(ctx, q)
+        plant.SetVelocities(ctx, v)
+        G = plant.CalcJacobianTranslationalVelocity(
+            ctx, JacobianWrtVariable.kV, self.frame, self.p_AQ, W, W
+        )[[0, 2]]
+        bias = plant.CalcBiasTranslationalAcceleration(
+            ctx, JacobianWrtVariable.kV, self.frame, self.p_AQ, W, W
+        )[[0, 2], 0]
+        return np.r_[G @ v, G @ a + bias], G
+
+    def __call__(self, z):
+        zv = float_values(z)
+        nq, nv = self.nq, self.nv
+        cut = [nq, nq + nv]
+        val, G = self.value(*np.split(zv, cut))
+        J = np.zeros((4, len(zv)))
+        for i in range(nq + nv):  # q: central differences; v: quadratic, so exact with unit steps
+            e = np.zeros(len(zv))
+            e[i] = self.EPS_Q if i < nq else 1.0
+            J[:, i] = (self.value(*np.split(zv + e, cut))[0]
+                       - self.value(*np.split(zv - e, cut))[0]) / (2 * e[i])  # fmt: skip
+        J[2:4, nq + nv :] = G
+        return with_gradient(z, val[self.rows], J[self.rows])
+
+
+class InKilonewtons:
+    """The constraint function ``f`` with its last ``count`` arguments given in kN (the force
+    variables of the program are kN: IPOPT ignores a program's variable scaling, and forces of
+    thousands of N beside angles of radians slowed it, measured)."""
+
+    def __init__(self, f, count: int):
+        self.f, self.count = f, count
+
+    def __call__(self, z):
+        s = np.ones(len(z))
+        s[-self.count :] = F_SCALE
+        return self.f(z * s)
+
+
+def contact_pair(plant, contact_point: str, p_WP) -> PointPair:
+    """The contact point (a name of drakesynth.model.plant.CONTACT_POINTS, on its foot body)
+    and the platform point p_WP (x, z) it stands on."""
+    frame = plant.GetFrameByName(f"contact_{contact_point}")
+    p_BC = frame.GetFixedPoseInBodyFrame().translation()
+    return PointPair(frame.body().name(), p_BC, "world", np.array([p_WP[0], 0.0, p_WP[1]]))
