@@ -441,7 +441,8 @@ def test_power_limit_holds_the_total_positive_power_at_every_knot_and_midpoint(s
         FlightOcpConfig(power_limit_w=-1.0)
     # the same limit reached by continuation on the power bound: a stage at 0.8 x the free
     # peak first (at the torque scale, no torque continuation given), then the limit
-    config = FlightOcpConfig(knots=7, torque_scale=5.0, power_limit_w=limit,
+    # (2000 iterations: on one machine a stage of this path ran into the default 500)
+    config = FlightOcpConfig(knots=7, torque_scale=5.0, power_limit_w=limit, max_iterations=2000,
                              power_continuation=(0.8 * peak,))  # fmt: skip
     messages = []
     cont = optimise_flight(x0, 0.0, HORIZON, config, run=run, progress=messages.append)
