@@ -33,6 +33,7 @@ from drakesynth.optimize.support_study import (  # noqa: E402
     finite,
     flight_takeoff,
     optimise_support,
+    platform_mu,
     stage_json,
     touchdown_guess,
 )
@@ -45,7 +46,7 @@ def build_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, knots=21, power_limi
 
     plants = make_flight_plants()
     goal = SupportGoal(v_cm_touchdown=(vx, vz), H_touchdown=H, takeoff_state=flight_takeoff(plants),
-                       H_falls=H_falls)  # fmt: skip
+                       H_falls=H_falls, mu=platform_mu())  # fmt: skip
     config = SupportOcpConfig(knots=knots, power_limit_w=power_limit_w,
                               max_iterations=max_iterations)  # fmt: skip
     guess, lam = touchdown_guess(plants, (vx, vz), H, progress=progress)

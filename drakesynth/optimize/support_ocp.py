@@ -91,7 +91,7 @@ class SupportGoal:
     force_free_takeoff: bool = True
     contact_point: str = "metatarsal_medial"
     platform_height: float = 0.0  # m
-    mu: float = 1.0  # the platform's friction (drakesynth.phases.platform_contact)
+    mu: float = 1.0  # friction; the study reads the platform model's (support_study.platform_mu)
 
 
 @dataclass

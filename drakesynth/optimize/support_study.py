@@ -62,6 +62,15 @@ def touchdown_guess(plants, v_cm, H_back, contact_point="metatarsal_medial", hei
     return pinned(plants, guess, contact_point, height), lam
 
 
+def platform_mu() -> float:
+    """The platform model's friction coefficient, read back from the parsed model."""
+    from drakesynth.model.plant import make_plant
+    from drakesynth.phases.platform_contact import platform_properties
+
+    setup = make_plant()
+    return platform_properties(setup.plant, setup.scene_graph, setup.platform).mu
+
+
 def flight_takeoff(plants):
     """The packaged flight's take-off state on the welded plant."""
     from drakesynth.studies.flight_programs import read_programs
