@@ -24,3 +24,18 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "slow" in item.keywords:
             item.add_marker(skip_slow)
+
+
+@pytest.fixture(scope="module")
+def short_flight():
+    """A one-rotation take-off (v_z 4 m/s, H 40 kg m^2/s) and its synthesised flight (the
+    flight optimisation's short test problem)."""
+    from drakesynth.model.plant import make_plant, set_posture
+    from drakesynth.phases.flight import FlightConfig, rigid_takeoff_state, simulate_flight
+
+    setup = make_plant(platform=False)
+    plant, ctx = setup.plant, setup.plant.CreateDefaultContext()
+    set_posture(plant, ctx, {"shoulder": 2.5, "ankle": 0.3}, base=(0.0, 0.03, 0.35))
+    x0 = rigid_takeoff_state(plant, setup.human, plant.GetPositions(ctx), (-0.3, 4.0), 40.0)
+    run = simulate_flight(x0, 0.0, 0.4, FlightConfig(rotations=1, sample_period=0.01), record=True)
+    return x0, run
