@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from drakesynth.optimize.flight_invariants import centroidal_jacobian
+from drakesynth.optimize.flight_invariants import centroidal, centroidal_jacobian
 from drakesynth.optimize.flight_transcription import PointPair, float_values, with_gradient
 
 F_SCALE = 1000.0  # N per unit of the contact force variables (kN)
@@ -23,8 +23,7 @@ class CentroidalVelocity:
         self.nq = plant.num_positions()
 
     def value(self, q, v):
-        c, _ = centroidal_jacobian(self.plant, self.ctx, q, v)
-        return c[2:5] * self.SCALE
+        return centroidal(self.plant, self.ctx, q, v)[2:5] * self.SCALE
 
     def __call__(self, z):
         zv = float_values(z)
@@ -36,17 +35,15 @@ class PointMotion:
     """Constraint function on [q, v, a]: the contact point's world (x, z) velocity G(q) v and
     acceleration G(q) a + Gdot v [m/s, m/s^2] (the pin's derivatives, held zero at every knot
     as in Posa, Kuindersma and Tedrake 2016: with the position held at the knots only, the
-    point slid out and back between them, measured). ``rows`` picks 0-2 (velocity), 2-4
-    (acceleration) or both."""
+    point slid out and back between them, measured)."""
 
     EPS_Q = 1e-6
 
-    def __init__(self, plant, pair: PointPair, rows=slice(0, 4)):
+    def __init__(self, plant, pair: PointPair):
         self.plant, self.ctx = plant, plant.CreateDefaultContext()
         self.nq, self.nv = plant.num_positions(), plant.num_velocities()
         self.frame = plant.GetBodyByName(pair.body_a).body_frame()
         self.p_AQ = np.asarray(pair.p_AQ, float)
-        self.rows = rows
 
     def value(self, q, v, a):
         plant, ctx, W = self.plant, self.ctx, self.plant.world_frame()
@@ -72,7 +69,7 @@ class PointMotion:
             J[:, i] = (self.value(*np.split(zv + e, cut))[0]
                        - self.value(*np.split(zv - e, cut))[0]) / (2 * e[i])  # fmt: skip
         J[2:4, nq + nv :] = G
-        return with_gradient(z, val[self.rows], J[self.rows])
+        return with_gradient(z, val, J)
 
 
 class InKilonewtons:
@@ -87,6 +84,15 @@ class InKilonewtons:
         s = np.ones(len(z))
         s[-self.count :] = F_SCALE
         return self.f(z * s)
+
+
+def contact_position(plant, q, contact_point: str) -> np.ndarray:
+    """World (x, z) [m] of the contact point (a name of CONTACT_POINTS) at positions q."""
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q)
+    return (
+        plant.GetFrameByName(f"contact_{contact_point}").CalcPoseInWorld(ctx).translation()[[0, 2]]
+    )
 
 
 def contact_pair(plant, contact_point: str, p_WP) -> PointPair:

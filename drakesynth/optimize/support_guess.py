@@ -16,6 +16,7 @@ import numpy as np
 
 from drakesynth.model.plant import HINGES
 from drakesynth.optimize.flight_guess import Guess
+from drakesynth.optimize.support_constraints import contact_position
 
 
 def guess_from_push_off(plants, record, takeoff_time: float) -> tuple[Guess, np.ndarray]:
@@ -41,14 +42,9 @@ def pinned(plants, guess: Guess, contact_point: str, height: float = 0.0) -> Gue
     """``guess`` with every sample's base translated so that ``contact_point`` (a name of
     drakesynth.model.plant.CONTACT_POINTS) is at its first sample's x and at ``height``."""
     plant = plants.plant
-    ctx = plant.CreateDefaultContext()
-    frame = plant.GetFrameByName(f"contact_{contact_point}")
     base = plant.GetJointByName("base").position_start()
     q = guess.q.copy()
-    target = None
+    target = np.array([contact_position(plant, q[0], contact_point)[0], height])
     for k in range(len(q)):
-        plant.SetPositions(ctx, q[k])
-        p = frame.CalcPoseInWorld(ctx).translation()[[0, 2]]
-        target = np.array([p[0], height]) if target is None else target
-        q[k, base : base + 2] += target - p
+        q[k, base : base + 2] += target - contact_position(plant, q[k], contact_point)
     return Guess(guess.t, q, guess.v, guess.a, guess.u)

@@ -64,6 +64,7 @@ from drakesynth.optimize.support_constraints import (
     InKilonewtons,
     PointMotion,
     contact_pair,
+    contact_position,
 )
 from drakesynth.optimize.support_theorems import MomentumTheorems
 
@@ -135,11 +136,8 @@ class SupportOcp(FlightOcpSolve):
         self.lam = prog.NewContinuousVariables(N, 2, "f_contact")
         self.lam_c = prog.NewContinuousVariables(N - 1, 2, "f_contact_c")
         self.grip_knots = range(N)  # FlightOcpSolve returns lam, lam_c on these knots
-        ctx = plant.CreateDefaultContext()
-        plant.SetPositions(ctx, guess.q[0])
-        frame = plant.GetFrameByName(f"contact_{goal.contact_point}")
-        p_WC0 = frame.CalcPoseInWorld(ctx).translation()
-        self.p_WP = np.array([p_WC0[0], goal.platform_height])
+        x_P = contact_position(plant, guess.q[0], goal.contact_point)[0]
+        self.p_WP = np.array([x_P, goal.platform_height])
         self.pair = contact_pair(plant, goal.contact_point, self.p_WP)
         dyn = self.dyn = InverseDynamics(plant, self.pair)
         knot = InKilonewtons(KnotDynamics(dyn, TAU_SCALE, True), 2)
@@ -188,9 +186,8 @@ class SupportOcp(FlightOcpSolve):
         g, N = self.guess, self.config.knots
         t = np.linspace(g.t[0], g.t[-1], N)
         qg = np.array([np.interp(t, g.t, col) for col in g.q[:, act].T]).T
-        w = 2.0 * self.config.cost_weight / TRACK_RAD**2
+        Q = 2.0 * self.config.cost_weight / TRACK_RAD**2 * np.eye(len(act))
         for k in range(N):
-            Q = w * np.eye(len(act))
             self.prog.AddQuadraticCost(Q, -Q @ qg[k], 0.5 * qg[k] @ Q @ qg[k], self.q[k, act])
 
     def solve(self, progress=print):

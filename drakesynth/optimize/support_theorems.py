@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drakesynth.optimize.flight_invariants import H_SCALE, P_SCALE, V_SCALE, centroidal_jacobian
+from drakesynth.optimize.flight_invariants import H_SCALE, V_SCALE, centroidal_jacobian
 from drakesynth.optimize.flight_transcription import cubic_midpoint, float_values, with_gradient
 
 
@@ -37,7 +37,7 @@ class MomentumTheorems:
         self.m = plant.CalcTotalMass(self.ctx)
         self.g = plant.gravity_field().gravity_vector()[[0, 2]]
         self.p_WP = np.asarray(p_WP, float)
-        self.scale = np.array([P_SCALE, P_SCALE, V_SCALE, V_SCALE, H_SCALE])
+        self.scale = np.array([V_SCALE, V_SCALE, H_SCALE])
         self._cache = {}  # (q, v) -> centroidal_jacobian: a knot ends one interval, starts the next
 
     def centroidal(self, q, v):
@@ -73,15 +73,15 @@ class MomentumTheorems:
         Dc[:, iT] = (Jq @ (v0 - v1) + Jv @ (a0 - a1)) / (8 * n)
         forces, points, D = (f0, fc, f1), (c0, cc, c1), (D0, Dc, D1)
         weights = (1.0, 4.0, 1.0)
-        r = np.zeros(5)
-        J = np.zeros((5, w))
+        r = np.zeros(3)  # rows: CoM velocity x, z; central momentum
+        J = np.zeros((3, w))
         # CoM velocity: v1 - v0 - h/6 sum w_i f_i / m - g h
         fsum = sum(wi * f for wi, f in zip(weights, forces, strict=True))
-        r[2:4] = c1[2:4] - c0[2:4] - h / 6 * fsum / self.m - self.g * h
-        J[2:4] = D1[2:4] - D0[2:4]
+        r[0:2] = c1[2:4] - c0[2:4] - h / 6 * fsum / self.m - self.g * h
+        J[0:2] = D1[2:4] - D0[2:4]
         for wi, sl in zip(weights, i_f, strict=True):
-            J[2:4, sl] -= h / 6 * wi / self.m * np.eye(2)
-        J[2:4, iT] -= (fsum / self.m / 6 + self.g) / n
+            J[0:2, sl] -= h / 6 * wi / self.m * np.eye(2)
+        J[0:2, iT] -= (fsum / self.m / 6 + self.g) / n
         # central momentum: H1 - H0 - h/6 sum w_i ((p_WP - p_i) x f_i)_y
         Msum, dM = 0.0, np.zeros(w)
         for wi, c, d, f, sl in zip(weights, points, D, forces, i_f, strict=True):
@@ -89,7 +89,7 @@ class MomentumTheorems:
             Msum += wi * (rz * f[0] - rx * f[1])
             dM += wi * (f[1] * d[0] - f[0] * d[1])  # dM/dp_x = f_z, dM/dp_z = -f_x
             dM[sl] += wi * np.array([rz, -rx])
-        r[4] = c1[4] - c0[4] - h / 6 * Msum
-        J[4] = D1[4] - D0[4] - h / 6 * dM
-        J[4, iT] -= Msum / (6 * n)
-        return with_gradient(z, r[2:] / self.scale[2:], J[2:] / self.scale[2:, None])
+        r[2] = c1[4] - c0[4] - h / 6 * Msum
+        J[2] = D1[4] - D0[4] - h / 6 * dM
+        J[2, iT] -= Msum / (6 * n)
+        return with_gradient(z, r / self.scale, J / self.scale[:, None])
