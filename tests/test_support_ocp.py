@@ -105,6 +105,22 @@ def test_the_static_equilibrium_satisfies_every_constraint_and_its_mirror_does_n
     assert short["momentum theorems"] == pytest.approx(0.1 * G * 0.025, rel=1e-6)
 
 
+def test_snopt_solves_the_static_hold_and_logs_its_major_iterations(plants):
+    """SNOPT started at the equilibrium ends on a solution that still holds the weight, and its
+    print file is read back: one merit value per major iteration (through Drake, SNOPT's own
+    "Print file" key left the file empty, measured, and no iteration was ever reported)."""
+    x = on_the_balls_of_the_feet(plants)
+    u, f = static_torques(plants, x)
+    ocp = static_program(plants, x, u, f)
+    ocp.config.max_iterations = 50
+    sol = ocp.solve(progress=None)
+    assert sol.status == "kSolutionFound"
+    assert sol.iterations >= 1 and len(sol.history) == sol.iterations
+    assert np.all(np.isfinite(sol.history))
+    m = plants.plant.CalcTotalMass(plants.plant.CreateDefaultContext())
+    assert sol.lam[:, 1] == pytest.approx(np.full(len(sol.lam), m * G), rel=1e-6)
+
+
 def test_the_touchdown_the_goal_asks_for_is_a_constraint(plants):
     x = on_the_balls_of_the_feet(plants)
     guess = Guess(np.linspace(0.0, 0.1, 3), np.tile(x[: plants.nq], (3, 1)),

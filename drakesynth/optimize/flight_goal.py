@@ -96,7 +96,7 @@ class FlightOcpConfig:
     # a continuation stage (or the final solve) that fails is retried after a solve at the
     # geometric mean of its scale and the last one solved, up to this many times in a row
     refinements: int = 0
-    log_file: str | None = None  # keep the solver's print file here
+    log_file: str | None = None  # the solver writes its log (print file) here as it runs
     solver_options: dict = field(default_factory=dict)  # extra options for the solver
     # ANATOMICAL_RANGES on the hinges the model leaves unbounded. Off by default: with them IPOPT
     # did not converge on the short-horizon test problem in 500 iterations although no range is

@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from pydrake.solvers import IpoptSolver, SnoptSolver, SolverOptions
+from pydrake.solvers import CommonSolverOption, IpoptSolver, SnoptSolver, SolverOptions
 
 from drakesynth.optimize.flight_goal import FlightInfeasible, FlightSolution
 
@@ -45,7 +45,9 @@ class FlightOcpSolve:
         prog.AddVisualizationCallback(tick, [self.T])
         options = SolverOptions()
         with tempfile.TemporaryDirectory() as tmp:
-            log = Path(tmp) / "solver.out"
+            # the solver writes its log while it runs: to log_file if given (to follow a long
+            # solve), else to a temporary file read back for the history
+            log = Path(config.log_file) if config.log_file else Path(tmp) / "solver.out"
             if config.solver == "snopt":
                 solver = SnoptSolver()
                 for key, value in (
@@ -55,9 +57,11 @@ class FlightOcpSolve:
                     ("Iterations limit", 1000000),
                     ("Superbasics limit", prog.num_vars() + 1),
                     ("Scale option", 0),
-                    ("Print file", str(log)),
                 ):
                     options.SetOption(solver.solver_id(), key, value)
+                # SNOPT's own "Print file" key leaves the file empty through Drake (measured);
+                # the common option names the file SNOPT's major iterations are written to
+                options.SetOption(CommonSolverOption.kPrintFileName, str(log))
             else:
                 solver = IpoptSolver()
                 for key, value in (
@@ -72,8 +76,6 @@ class FlightOcpSolve:
                     options.SetOption(solver.solver_id(), key, value)
             result = solver.Solve(prog, prog.GetInitialGuess(prog.decision_variables()), options)
             text = log.read_text() if log.exists() else ""
-            if config.log_file:
-                Path(config.log_file).write_text(text)
             history = parse_history(text, config.solver)
         wall = time.perf_counter() - start
         status = result.get_solution_result().name

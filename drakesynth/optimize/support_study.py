@@ -103,10 +103,9 @@ def optimise_support(plants, goal: SupportGoal, config: SupportOcpConfig, guess,
             progress(f"  {scale:g} x: no motion found ({why[:300]})")
             stages.append(Stage(scale, why, cost))
             break
-        # SNOPT's print file stays empty through Drake here, so no iteration count (None)
         stage = Stage(scale, sol.status, cost, sol.iterations or None, sol.wall_time,
                       support_checks(plants, sol, ocp.p_WP), solution=sol)  # fmt: skip
-        progress(f"  solved in {sol.wall_time:.0f} s: peak "
+        progress(f"  solved in {sol.iterations} iterations, {sol.wall_time:.0f} s: peak "
                  f"{max(stage.checks['peak_torque_ratio'].values()):.2f} x")  # fmt: skip
         if check and cost != "track":
             try:
