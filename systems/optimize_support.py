@@ -8,9 +8,10 @@ From a touchdown (CoM velocity, central angular momentum) to the take-off the pa
 starts from, with the balls of the feet on the platform, the force never pulling and within
 friction: the least peak torque ratio, down the torque scales of ``--continuation`` (each
 solution the next one's guess, the first guess the packaged push-off synthesised from the same
-touchdown). Every solved stage's programs are synthesised by eq. (8) on the rigid floor and
-compared. Writes support_ocp.json, support_ocp.npz, support_ocp.png/.pdf and synthesis/ into
-``--out`` (drakesynth.optimize.support_results), atomically.
+touchdown) on ``--knots``, then the lowest stage whose synthesis agrees solved again on
+``--fine-knots`` and the continuation resumed there. Every solved stage's programs are
+synthesised by eq. (8) on the rigid floor and compared. Writes support_ocp.json, .npz,
+.png/.pdf and synthesis/ into ``--out`` (drakesynth.optimize.support_results), atomically.
 """
 
 from __future__ import annotations
@@ -53,12 +54,14 @@ def build_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, knots=21, power_limi
     return plants, goal, config, guess, lam
 
 
-def run(out=None, scales=DEFAULT_SCALES, check=True, progress=print, command=None, **problem):
+def run(out=None, scales=DEFAULT_SCALES, check=True, progress=print, command=None,
+        fine_knots=None, **problem):  # fmt: skip
     """Builds and solves the study; writes it into ``out`` (if given). Returns (stages, summary)."""
     from drakesynth.optimize.support_results import write_support_study
 
     plants, goal, config, guess, lam = build_problem(progress=progress, **problem)
-    stages = optimise_support(plants, goal, config, guess, lam, scales, check, progress)
+    stages = optimise_support(plants, goal, config, guess, lam, scales, check, progress,
+                              fine_knots=fine_knots)  # fmt: skip
     best = best_stage(stages)
     summary = {
         "touchdown": {
@@ -67,6 +70,8 @@ def run(out=None, scales=DEFAULT_SCALES, check=True, progress=print, command=Non
             "H_falls": goal.H_falls,
         },  # fmt: skip
         "knots": config.knots,
+        "fine_knots": fine_knots,
+        "best_knots": None if best is None else best.knots,
         "power_limit_w": config.power_limit_w,
         "lowest_scale_solved": None if best is None else best.scale,
         "stages": [stage_json(s) for s in stages],
@@ -88,7 +93,10 @@ def main(argv=None):
                         help="touchdown central momentum, backward + [kg m^2/s]")  # fmt: skip
     parser.add_argument("--H-falls", action="store_true",
                         help="the momentum at take-off no larger than at touchdown")  # fmt: skip
-    parser.add_argument("--knots", type=int, default=21)
+    parser.add_argument("--knots", type=int, default=21, help="the continuation's grid")
+    parser.add_argument("--fine-knots", type=int, default=41,
+                        help="the best stage solved again on this grid, the continuation "
+                             "resumed there (0: none)")  # fmt: skip
     parser.add_argument("--continuation", type=float, nargs="+", default=list(DEFAULT_SCALES),
                         metavar="SCALE", help="torque scales, largest first")  # fmt: skip
     parser.add_argument("--power-limit", type=float, default=None, metavar="W")
@@ -101,6 +109,9 @@ def main(argv=None):
             parser.error(f"--{name} must be a finite number")
     if args.knots < 5:
         parser.error(f"--knots must be at least 5, got {args.knots}")
+    if args.fine_knots and args.fine_knots <= args.knots:
+        parser.error(f"--fine-knots must exceed --knots ({args.knots}) or be 0, got "
+                     f"{args.fine_knots}")  # fmt: skip
     if args.max_iterations < 1:
         parser.error("--max-iterations must be > 0")
     scales = args.continuation
@@ -113,7 +124,8 @@ def main(argv=None):
     given = sys.argv[1:] if argv is None else argv
     command = "python systems/optimize_support.py " + shlex.join(given)
     try:
-        stages, summary = run(args.out, scales, not args.no_check, command=command, vx=args.vx,
+        stages, summary = run(args.out, scales, not args.no_check, command=command,
+                              fine_knots=args.fine_knots or None, vx=args.vx,
                               vz=args.vz, H=args.H, H_falls=args.H_falls, knots=args.knots,
                               power_limit_w=args.power_limit,
                               max_iterations=args.max_iterations)  # fmt: skip

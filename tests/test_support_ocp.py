@@ -98,8 +98,11 @@ def test_the_static_equilibrium_satisfies_every_constraint_and_its_mirror_does_n
     assert max(ok.values()) < 1e-9, ok
     mirror = violations(static_program(plants, x, u, -f))
     assert mirror["knot dynamics"] > 100.0  # scaled rows of 10 N m: the weight's moments
-    # the force variables are kN (support_ocp.InKilonewtons)
-    assert mirror["contact force unilateral, in the friction cone"] == pytest.approx(m * G / 1e3)
+    # the force variables are kN (support_ocp.InKilonewtons); before the take-off knot the
+    # normal force must also hold 0.1 body weights (SupportGoal.hold_force_bw)
+    assert mirror["contact force unilateral, in the friction cone"] == pytest.approx(
+        1.1 * m * G / 1e3
+    )
     short = violations(static_program(plants, x, u, 0.9 * f))
     # the CoM's velocity row: -0.1 g T over the interval (0.025 s) in rows of 1 m/s
     assert short["momentum theorems"] == pytest.approx(0.1 * G * 0.025, rel=1e-6)
@@ -277,20 +280,48 @@ def test_the_knot_dynamics_are_the_synthesis_of_the_same_instant(plants):
     assert tau == pytest.approx(u_ocp, abs=1e-6)  # measured 1e-9 N, 1e-10 N m
 
 
+def test_the_best_stage_is_the_lowest_scale_on_the_finest_grid_whose_synthesis_agrees():
+    """best_stage: the feasible start never, a synthesis that took off early never, the finer
+    grid before the lower scale; without any synthesis, the lowest scale solved."""
+    from drakesynth.optimize.support_study import Stage, agrees, best_stage
+
+    def stage(scale, knots, contact=(0.30, 0.30), H=(118.9, 118.8), cost="peak"):
+        agreement = None if contact is None else {"contact_time_s": contact, "H_takeoff": H}
+        return Stage(scale, "kSolutionFound", cost, knots, solution=object(), agreement=agreement)
+
+    early = stage(2.0, 21, contact=(0.35, 0.07), H=(118.9, -15.0))  # measured: lift-off
+    off_H = stage(2.1, 21, H=(118.9, 116.0))
+    coarse, fine = stage(2.2, 21), stage(2.5, 41)
+    track = stage(1.0, 41, cost="track")
+    assert not agrees(early) and not agrees(off_H) and agrees(coarse)
+    assert best_stage([track, early, off_H, coarse, fine]) is fine
+    assert best_stage([track, early, off_H, coarse]) is coarse
+    assert best_stage([early]) is None  # synthesised, none agrees
+    unchecked = [stage(3.0, 21, contact=None), stage(2.5, 21, contact=None)]
+    assert best_stage(unchecked) is unchecked[1]
+    failed = Stage(1.5, "kIterationLimit", "peak", 21)
+    assert best_stage([failed]) is None
+
+
 @pytest.mark.slow
-def test_the_study_on_a_coarse_grid_writes_an_admissible_push_off(tmp_path):
-    """systems/optimize_support.py on 7 knots at 5 x: the feasible start, one solved stage, its
-    synthesis, the folder; the force never pulls, stays in the cone, and the touchdown and
-    take-off the goal asks for are met."""
+def test_the_study_refined_onto_a_finer_grid_writes_a_push_off_its_synthesis_confirms(tmp_path):
+    """systems/optimize_support.py on 7 knots at 5 x, then 13: the feasible start, the coarse
+    stage (its synthesis loses the floor: too coarse), the same scale on 13 knots, whose
+    synthesis takes off when the optimisation does with the same momentum; the force never
+    pulls, stays in the cone, and the touchdown and take-off the goal asks for are met."""
     import json
 
     from systems.optimize_support import main
 
     out = tmp_path / "support"
-    assert main(["--knots", "7", "--continuation", "5", "--out", str(out)]) == 0
+    args = ["--knots", "7", "--fine-knots", "13", "--continuation", "5", "--out", str(out)]
+    assert main(args) == 0
     summary = json.loads((out / "support_ocp.json").read_text())
-    assert [s["cost"] for s in summary["stages"]] == ["track", "peak"]
-    stage = summary["stages"][1]
+    stages = summary["stages"]
+    assert [(s["cost"], s["knots"]) for s in stages] == [("track", 7), ("peak", 7), ("peak", 13)]
+    assert summary["best_knots"] == 13 and summary["lowest_scale_solved"] == 5.0
+    stage = stages[2]
+    assert stage["synthesis_agrees"] and stage["iterations"] >= 1
     checks = stage["checks"]
     assert checks["least_normal_force_n"] >= -1e-3
     assert checks["largest_friction_ratio"] <= 1.0 + 1e-6
@@ -299,6 +330,8 @@ def test_the_study_on_a_coarse_grid_writes_an_admissible_push_off(tmp_path):
     assert checks["v_cm_takeoff"] == pytest.approx([-0.94, 3.94], abs=0.05)
     assert max(checks["peak_torque_ratio"].values()) <= 5.0 + 1e-4
     assert checks["linear_momentum_theorem_rel"] < 1e-4
-    assert stage["agreement"]["contact_time_s"][1] > 0.0
+    contact, H = stage["agreement"]["contact_time_s"], stage["agreement"]["H_takeoff"]
+    assert contact[1] == pytest.approx(contact[0], abs=0.005)  # measured 1e-6 s
+    assert H[1] == pytest.approx(H[0], abs=1.0)  # measured 0.03 kg m^2/s
     for name in ("support_ocp.npz", "support_ocp.png", "synthesis/motion.npz"):
         assert (out / name).exists()

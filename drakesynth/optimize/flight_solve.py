@@ -57,6 +57,7 @@ class FlightOcpSolve:
                     ("Iterations limit", 1000000),
                     ("Superbasics limit", prog.num_vars() + 1),
                     ("Scale option", 0),
+                    *config.solver_options.items(),
                 ):
                     options.SetOption(solver.solver_id(), key, value)
                 # SNOPT's own "Print file" key leaves the file empty through Drake (measured);

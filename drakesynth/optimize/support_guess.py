@@ -8,6 +8,7 @@ contact points (x, z) taken as the guess of the single contact force. ``pinned``
 each sample so that the optimisation's contact point stands where it does at touchdown, on
 the platform's top: the synthesised foot sinks with the sprung panel (3.5 cm at the showcase's
 peak) and rolls, which the rigid, pinned contact of the optimisation does not.
+``set_initial_guess`` samples a guess onto a program's knots and midpoints.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ import numpy as np
 
 from drakesynth.model.plant import HINGES
 from drakesynth.optimize.flight_guess import Guess
-from drakesynth.optimize.support_constraints import contact_position
+from drakesynth.optimize.support_constraints import F_SCALE, contact_position
 
 
 def guess_from_push_off(plants, record, takeoff_time: float) -> tuple[Guess, np.ndarray]:
@@ -48,3 +49,30 @@ def pinned(plants, guess: Guess, contact_point: str, height: float = 0.0) -> Gue
     for k in range(len(q)):
         q[k, base : base + 2] += target - contact_position(plant, q[k], contact_point)
     return Guess(guess.t, q, guess.v, guess.a, guess.u)
+
+
+def set_initial_guess(ocp, lam) -> None:
+    """Sets a SupportOcp's initial guess: its ``guess`` and the force samples ``lam`` (N, 2) [N]
+    on the guess's times, sampled at the knots and midpoints, and its variable scaling."""
+    prog, g, N = ocp.prog, ocp.guess, ocp.config.knots
+    t = np.linspace(g.t[0], g.t[-1], N)
+    t_c = 0.5 * (t[:-1] + t[1:])
+
+    def at(times, x):
+        return np.array([np.interp(times, g.t, col) for col in x.T]).T
+
+    for name in ("q", "v", "a", "u"):
+        prog.SetInitialGuess(getattr(ocp, name), at(t, getattr(g, name)))
+    prog.SetInitialGuess(ocp.T, g.t[-1] - g.t[0])
+    prog.SetInitialGuess(ocp.lam, at(t, lam) / F_SCALE)
+    prog.SetInitialGuess(ocp.lam_c, at(t_c, lam) / F_SCALE)
+    for var, s in ((ocp.v, 10.0), (ocp.a, 100.0), (ocp.u, 50.0)):
+        for x in var.flat:
+            prog.SetVariableScaling(x, s)
+    if ocp.peak is not None:
+        u = at(t, g.u)
+        ratio = np.max(np.abs(u) / np.where(u >= 0, ocp.upper, -ocp.lower))
+        prog.SetInitialGuess(ocp.peak, min(max(ratio, 0.05), 10.0))
+    if ocp.power_slack is not None:
+        prog.SetInitialGuess(ocp.power_slack, np.ones(ocp.power_slack.shape))
+        prog.SetInitialGuess(ocp.power_slack_c, np.ones(ocp.power_slack_c.shape))

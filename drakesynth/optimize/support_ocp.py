@@ -12,7 +12,8 @@ collocation midpoint:
     the theorems of momentum over every interval (drakesynth.optimize.support_theorems), in
     place of the midpoint base rows
     p_WC(q_k) = p_WP, G v_k = 0, G a_k + Gdot v_k = 0 at every knot (PointMotion)
-    f_z >= 0,  |f_x| <= mu f_z  at knots and midpoints (never pulling, within friction)
+    f_z >= 0,  |f_x| <= mu f_z  at knots and midpoints (never pulling, within friction), and
+    f_z >= hold_force_bw m g before the take-off knot (the contact held, below)
     lambda_(N-1) = 0 (the force has vanished at take-off; ``force_free_takeoff``)
     the heel at or above the top (z >= h - 1 mm)
 
@@ -28,13 +29,15 @@ rising with the panel, the toe at 4.6 m/s in the showcase's) cannot be matched w
 the peak torque ratio (drakesynth.optimize.flight_costs "peak"), or "track" (the motion nearest
 the guess's hinge angles: a feasible start); optional bound on the total positive power.
 
-Left out, by construction: the touchdown impact (the contact point arrives at rest, so the
-problem starts just after it), the platform's spring (a rigid top), the foot arch (welded) and
-a second contact point (the heel carries nothing, so the ankle holds all the moment: an upper
-bound on the ankle's torque for a given motion). The toes are welded to the foot in this plant;
-in the athlete they bend at the metatarsophalangeal joints, so their tips (grams of mass) are
-not kept above the top: the synthesised push-off takes off with the ankle plantarflexed 1.09
-rad, where a rigid toe would reach 6 mm below the balls of the feet.
+The contact held: with f_z free to touch zero in mid-contact, a 13-knot solution's force fell
+to 28 N at 0.09 s and the synthesis of its programs, whose contact ends where the force first
+vanishes, took off there (H -15 against 118.9 kg m^2/s); with 0.1 m g it took off within 2e-6 s
+of the optimisation (measured).
+
+Left out: the touchdown impact (the point arrives at rest), the platform's spring (a rigid
+top), the foot arch (welded) and a second contact point (the heel carries nothing: the ankle
+holds all the moment). The toes are welded to the foot, so their tips are not kept above the
+top (in the athlete they bend at the metatarsophalangeal joints).
 """
 
 from __future__ import annotations
@@ -66,6 +69,7 @@ from drakesynth.optimize.support_constraints import (
     contact_pair,
     contact_position,
 )
+from drakesynth.optimize.support_guess import set_initial_guess
 from drakesynth.optimize.support_theorems import MomentumTheorems
 
 TAU_SCALE, V_SCALE = 10.0, 1.0  # N m and rad/s per scaled dynamics and kinematic row
@@ -90,6 +94,7 @@ class SupportGoal:
     takeoff_rate_limit: float | None = 10.0  # rad/s, every hinge at take-off (not with match)
     H_falls: bool = False
     force_free_takeoff: bool = True
+    hold_force_bw: float = 0.1  # f_z at least this [body weights] before the take-off knot
     contact_point: str = "metatarsal_medial"
     platform_height: float = 0.0  # m
     mu: float = 1.0  # friction; the study reads the platform model's (support_study.platform_mu)
@@ -107,13 +112,19 @@ class SupportOcpConfig:
     # SNOPT: IPOPT (limited-memory Hessian) ran into 1000 iterations on 7 and 11 knots where
     # SNOPT solved the 7-knot problem in 24 s (measured)
     solver: str = "snopt"
-    tolerance: float = 1e-6
-    optimality: float = 1e-4
+    # SNOPT's feasibility and optimality: at 1e-6 and 1e-4 it met the rows to 2e-6 within 7
+    # iterations on 21 knots and then wandered in steps of 1e-3 to "numerical difficulties"
+    tolerance: float = 1e-5
+    optimality: float = 1e-2
     cost_weight: float = 1e-2
     acceleration_weight: float = 1e-3
     max_iterations: int = 1000
     log_file: str | None = None
-    solver_options: dict = field(default_factory=dict)
+    # SNOPT's limited-memory Hessian with 100 updates, not its default 10: on 41 knots at
+    # 2.2 x the default crept in steps of 5e-4 with the rows at 2e-3 (stopped after 96
+    # iterations); with 100 it solved in 57 iterations, 122 s (a full-memory Hessian: 12 s
+    # per iteration; measured)
+    solver_options: dict = field(default_factory=lambda: {"Hessian updates": 100})
 
 
 class SupportOcp(FlightOcpSolve):
@@ -178,7 +189,7 @@ class SupportOcp(FlightOcpSolve):
         T_guess = float(guess.t[-1] - guess.t[0])
         add_acceleration_regulariser(prog, self.a[:, act], T_guess / (N - 1),
                                      config.cost_weight * config.acceleration_weight)  # fmt: skip
-        self._initial_guess(np.asarray(lam, float))
+        set_initial_guess(self, np.asarray(lam, float))
 
     def _add_tracking(self, act):
         """sum_k sum_j ((q_kj - q_guess,kj) / TRACK_RAD)^2 over the hinges: the nearest motion
@@ -200,9 +211,13 @@ class SupportOcp(FlightOcpSolve):
     def _contact_bounds(self):
         goal, prog = self.goal, self.prog
         cone = np.array([[0.0, 1.0], [1.0, -goal.mu], [-1.0, -goal.mu]])
-        lo, hi = np.array([0.0, -np.inf, -np.inf]), np.array([np.inf, 0.0, 0.0])
-        for rows, at in ((self.lam, ""), (self.lam_c, " midpoint")):
+        hi = np.array([np.inf, 0.0, 0.0])
+        plant = self.plants.plant
+        hold = goal.hold_force_bw * plant.CalcTotalMass(plant.CreateDefaultContext()) * 9.81
+        N = self.config.knots
+        for rows, at, last in ((self.lam, "", N - 1), (self.lam_c, " midpoint", N - 2)):
             for k, f in enumerate(rows):
+                lo = np.array([hold / F_SCALE if k < last else 0.0, -np.inf, -np.inf])
                 prog.AddLinearConstraint(cone, lo, hi, f).evaluator().set_description(
                     f"contact force unilateral, in the friction cone{at}@{k}"
                 )
@@ -273,27 +288,3 @@ class SupportOcp(FlightOcpSolve):
                 "momentum above the take-off's (--H) or drop --H-falls"
             )
         prog.AddConstraint(cv, lo_e, hi_e, end, "take-off: CoM velocity and momentum")
-
-    def _initial_guess(self, lam):
-        prog, g, N = self.prog, self.guess, self.config.knots
-        t = np.linspace(g.t[0], g.t[-1], N)
-        t_c = 0.5 * (t[:-1] + t[1:])
-
-        def at(times, x):
-            return np.array([np.interp(times, g.t, col) for col in x.T]).T
-
-        for name in ("q", "v", "a", "u"):
-            prog.SetInitialGuess(getattr(self, name), at(t, getattr(g, name)))
-        prog.SetInitialGuess(self.T, g.t[-1] - g.t[0])
-        prog.SetInitialGuess(self.lam, at(t, lam) / F_SCALE)
-        prog.SetInitialGuess(self.lam_c, at(t_c, lam) / F_SCALE)
-        for var, s in ((self.v, 10.0), (self.a, 100.0), (self.u, 50.0)):
-            for x in var.flat:
-                prog.SetVariableScaling(x, s)
-        if self.peak is not None:
-            u = at(t, g.u)
-            ratio = np.max(np.abs(u) / np.where(u >= 0, self.upper, -self.lower))
-            prog.SetInitialGuess(self.peak, min(max(ratio, 0.05), 10.0))
-        if self.power_slack is not None:
-            prog.SetInitialGuess(self.power_slack, np.ones(self.power_slack.shape))
-            prog.SetInitialGuess(self.power_slack_c, np.ones(self.power_slack_c.shape))

@@ -3,8 +3,8 @@
 support_ocp.json      the goal, every stage of the continuation (status, iterations, wall
                       time, the solution's contact, momentum and torque checks, its
                       synthesis's agreement) and the command that made it
-support_ocp.npz       the lowest solved stage: t, q, v, a (N x 12, welded plant), u (N x 9),
-                      f_contact (N x 2), f_contact_c (N - 1 x 2), names
+support_ocp.npz       the best stage (support_study.best_stage): t, q, v, a (N x 12, welded
+                      plant), u (N x 9), f_contact (N x 2), f_contact_c (N - 1 x 2), names
 support_ocp.png/.pdf  its platform force, central momentum and torque ratios, the synthesis
                       of its programs drawn over them
 synthesis/            that synthesis in the main job's layout (motion.npz, figures, replay)
@@ -61,7 +61,7 @@ def fig_support(plants, stage):
 
 
 def write_support_study(out_dir, plants, summary: dict, best, progress=print) -> Path:
-    """Writes the folder of the module doc (``best``: the lowest solved Stage, or None)."""
+    """Writes the folder of the module doc (``best``: support_study.best_stage, or None)."""
     out_dir = Path(out_dir).absolute()
     text = summary_json(summary)  # refuses NaN before anything is written
     out_dir.parent.mkdir(parents=True, exist_ok=True)

@@ -4,8 +4,9 @@ From a touchdown (CoM velocity, central momentum) to the take-off of the package
 (drakesynth.studies.flight_programs: the state its programs were optimised from), least peak
 torque ratio: the eq. (8) synthesis of the packaged push-off from that touchdown is the first
 guess (drakesynth.optimize.support_guess); the torque bound is lowered stage by stage, each
-solution the next stage's guess, until a stage fails; every solved stage's programs are
-synthesised on the rigid floor (drakesynth.optimize.support_synthesis) and compared.
+solution the next stage's guess (a failed stage retried after the geometric mean of its scale
+and the last solved); every solved stage's programs are synthesised on the rigid floor
+(drakesynth.optimize.support_synthesis) and compared.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 from drakesynth.errors import StudyError
 from drakesynth.optimize.flight_goal import FlightInfeasible, violation_summary
 from drakesynth.optimize.flight_guess import Guess
+from drakesynth.optimize.flight_study import refined_scale
 from drakesynth.optimize.support_checks import support_checks
 from drakesynth.optimize.support_guess import guess_from_push_off, pinned
 from drakesynth.optimize.support_ocp import SupportGoal, SupportOcp, SupportOcpConfig
@@ -26,6 +28,7 @@ from drakesynth.optimize.support_synthesis import agreement, synthesise
 
 DEFAULT_SCALES = (5.0, 3.0, 2.0, 1.5, 1.25, 1.0)
 TRACK_SCALE = 100.0  # x the torque maxima: the feasible start's bound (effectively none)
+AGREE_CONTACT_S, AGREE_H = 0.005, 1.0  # s, kg m^2/s: the synthesis agrees (``agrees``)
 
 
 @dataclass
@@ -37,6 +40,7 @@ class Stage:
     scale: float
     status: str
     cost: str = "peak"
+    knots: int = 0
     iterations: int | None = None
     wall_time_s: float = 0.0
     checks: dict | None = None  # support_checks of the solution
@@ -84,15 +88,38 @@ def solution_guess(sol) -> tuple[Guess, np.ndarray]:
 
 
 def optimise_support(plants, goal: SupportGoal, config: SupportOcpConfig, guess, lam,
-                     scales=DEFAULT_SCALES, check=True, progress=print) -> list[Stage]:  # fmt: skip
+                     scales=DEFAULT_SCALES, check=True, progress=print, refinements=2,
+                     fine_knots=None) -> list[Stage]:  # fmt: skip
     """A feasible start (the motion nearest the guess's hinges that meets every constraint,
-    torques bounded at TRACK_SCALE x), then the continuation down ``scales`` (module doc); a
-    stage that fails ends it. Returns every stage tried, solved ones with their solution,
-    checks and (``check``) synthesis; the feasible start is not checked."""
-    stages = []
-    for scale, cost in [(TRACK_SCALE, "track")] + [(s, config.cost) for s in scales]:
+    torques bounded at TRACK_SCALE x), then the continuation down ``scales`` (module doc) on
+    ``config.knots``; with ``fine_knots``, the best stage (``best_stage``; if no synthesis
+    agrees, the lowest solved) solved again on that grid from its solution and the
+    continuation resumed there below its scale. Returns every
+    stage tried, solved ones with their solution, checks and (``check``) synthesis; the
+    feasible start is not checked."""
+    ladder = [(TRACK_SCALE, "track")] + [(s, config.cost) for s in scales]
+    stages = continuation(plants, goal, config, guess, lam, ladder, check, progress, refinements)
+    solved = [s for s in stages if s.solution is not None and s.cost != "track"]
+    start = best_stage(stages) or min(solved, key=lambda s: s.scale, default=None)
+    if fine_knots is None or start is None:
+        return stages
+    fine = dataclasses.replace(config, knots=int(fine_knots))
+    ladder = [(start.scale, config.cost)] + [(s, config.cost) for s in scales if s < start.scale]
+    guess, lam = solution_guess(start.solution)
+    return stages + continuation(plants, goal, fine, guess, lam, ladder, check, progress,
+                                 refinements)  # fmt: skip
+
+
+def continuation(plants, goal, config, guess, lam, ladder, check, progress, refinements):
+    """The stages of ``ladder`` ((scale, cost) pairs) on ``config.knots``, each solution the
+    next one's guess: a stage that fails is retried after one at the geometric mean of its
+    scale and the last one solved, up to ``refinements`` in a row (flight_study.refined_scale),
+    else it ends the path."""
+    stages, last, refined, queue = [], None, 0, list(ladder)
+    while queue:
+        scale, cost = queue.pop(0)
         what = "nearest feasible motion" if cost == "track" else f"least {cost}"
-        progress(f"support optimisation, {what} at {scale:g} x the torque maxima, "
+        progress(f"support optimisation, {what} at {scale:.3g} x the torque maxima, "
                  f"{config.knots} knots ...")  # fmt: skip
         stage_config = dataclasses.replace(config, torque_scale=scale, cost=cost)
         ocp = SupportOcp(plants, goal, stage_config, guess, lam)
@@ -100,36 +127,59 @@ def optimise_support(plants, goal: SupportGoal, config: SupportOcpConfig, guess,
             sol = ocp.solve(progress=progress)
         except FlightInfeasible as err:
             why = f"{err.status}; violated: {violation_summary(err.names)}"
-            progress(f"  {scale:g} x: no motion found ({why[:300]})")
-            stages.append(Stage(scale, why, cost))
-            break
-        stage = Stage(scale, sol.status, cost, sol.iterations or None, sol.wall_time,
-                      support_checks(plants, sol, ocp.p_WP), solution=sol)  # fmt: skip
+            progress(f"  {scale:.3g} x: no motion found ({why[:300]})")
+            stages.append(Stage(scale, why, cost, knots=config.knots))
+            between = refined_scale(last, scale, refined, refinements)
+            if cost == "track" or between is None:
+                break
+            refined += 1
+            queue[:0] = [(between, cost), (scale, cost)]
+            continue
+        last, refined = scale, 0
+        stage = Stage(scale, sol.status, cost, config.knots, sol.iterations or None,
+                      sol.wall_time, support_checks(plants, sol, ocp.p_WP),
+                      solution=sol)  # fmt: skip
         progress(f"  solved in {sol.iterations} iterations, {sol.wall_time:.0f} s: peak "
                  f"{max(stage.checks['peak_torque_ratio'].values()):.2f} x")  # fmt: skip
         if check and cost != "track":
-            try:
-                stage.synthesis = synthesise(plants, sol, goal.contact_point, goal.mu)
-            except StudyError as err:  # the stage's solution is kept, the failure reported
-                stage.agreement = {"synthesis_failed": str(err).splitlines()[0]}
-                progress(f"  synthesis of its programs failed: {stage.agreement}")
-                stages.append(stage)
-                guess, lam = solution_guess(sol)
-                continue
-            stage.agreement = agreement(plants, sol, ocp.p_WP, stage.synthesis)
-            a = stage.agreement
-            ct, H, peak = a["contact_time_s"], a["H_takeoff"], a["peak_torque_ratio"]
-            progress(f"  synthesis of its programs: take-off after {ct[1]:.3f} s (optimised "
-                     f"{ct[0]:.3f}), H {H[1]:.1f} ({H[0]:.1f}), peak {peak[1]:.2f} x")  # fmt: skip
+            check_stage(plants, goal, ocp, stage, progress)
         stages.append(stage)
         guess, lam = solution_guess(sol)
     return stages
 
 
+def check_stage(plants, goal, ocp, stage: Stage, progress=print) -> None:
+    """Synthesises the stage's programs on the rigid floor and sets ``stage.synthesis`` and
+    ``stage.agreement`` (a synthesis that fails is reported there, the stage kept)."""
+    try:
+        stage.synthesis = synthesise(plants, stage.solution, goal.contact_point, goal.mu)
+    except StudyError as err:
+        stage.agreement = {"synthesis_failed": str(err).splitlines()[0]}
+        progress(f"  synthesis of its programs failed: {stage.agreement}")
+        return
+    stage.agreement = a = agreement(plants, stage.solution, ocp.p_WP, stage.synthesis)
+    ct, H, peak = a["contact_time_s"], a["H_takeoff"], a["peak_torque_ratio"]
+    progress(f"  synthesis of its programs: take-off after {ct[1]:.3f} s (optimised "
+             f"{ct[0]:.3f}), H {H[1]:.1f} ({H[0]:.1f}), peak {peak[1]:.2f} x")  # fmt: skip
+
+
+def agrees(stage: Stage) -> bool:
+    """The synthesis of the stage's programs took off within AGREE_CONTACT_S of the
+    optimisation with H within AGREE_H (the transcription did not carry the solution)."""
+    a = stage.agreement
+    if not a or "synthesis_failed" in a:
+        return False
+    (ct0, ct1), (H0, H1) = a["contact_time_s"], a["H_takeoff"]
+    return abs(ct1 - ct0) <= AGREE_CONTACT_S and abs(H1 - H0) <= AGREE_H
+
+
 def best_stage(stages) -> Stage | None:
-    """The solved stage at the lowest torque scale (the feasible start excluded)."""
+    """The solved stage on the finest grid at the lowest torque scale (the feasible start
+    excluded), among those whose synthesis agrees if any was synthesised."""
     solved = [s for s in stages if s.solution is not None and s.cost != "track"]
-    return min(solved, key=lambda s: s.scale) if solved else None
+    if any(s.agreement for s in solved):
+        solved = [s for s in solved if agrees(s)]
+    return min(solved, key=lambda s: (-s.knots, s.scale)) if solved else None
 
 
 def stage_json(stage: Stage) -> dict:
@@ -138,6 +188,7 @@ def stage_json(stage: Stage) -> dict:
            if k not in ("solution", "synthesis")}  # fmt: skip
     if out["checks"]:
         out["checks"] = {k: v for k, v in out["checks"].items() if k != "H_back"}
+    out["synthesis_agrees"] = agrees(stage) if stage.agreement else None
     return out
 
 
