@@ -41,16 +41,23 @@ from drakesynth.optimize.support_study import (  # noqa: E402
 
 
 def build_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, knots=21, power_limit_w=None,
-                  max_iterations=1000, progress=print):  # fmt: skip
-    """(plants, goal, config, guess, force guess) of the study."""
+                  max_iterations=1000, match_posture=False, start=None,
+                  progress=print):  # fmt: skip
+    """(plants, goal, config, guess, force guess) of the study; the guess from ``start`` (a
+    support_ocp.npz) if given, else the packaged push-off synthesised from the touchdown."""
     from drakesynth.optimize.flight_plant import make_flight_plants
+    from drakesynth.optimize.support_results import read_start
 
     plants = make_flight_plants()
     goal = SupportGoal(v_cm_touchdown=(vx, vz), H_touchdown=H, takeoff_state=flight_takeoff(plants),
-                       H_falls=H_falls, mu=platform_mu())  # fmt: skip
+                       H_falls=H_falls, match_posture=match_posture,
+                       mu=platform_mu())  # fmt: skip
     config = SupportOcpConfig(knots=knots, power_limit_w=power_limit_w,
                               max_iterations=max_iterations)  # fmt: skip
-    guess, lam = touchdown_guess(plants, (vx, vz), H, progress=progress)
+    if start is not None:
+        guess, lam = read_start(start, plants)
+    else:
+        guess, lam = touchdown_guess(plants, (vx, vz), H, progress=progress)
     return plants, goal, config, guess, lam
 
 
@@ -99,6 +106,14 @@ def main(argv=None):
                              "resumed there (0: none)")  # fmt: skip
     parser.add_argument("--continuation", type=float, nargs="+", default=list(DEFAULT_SCALES),
                         metavar="SCALE", help="torque scales, largest first")  # fmt: skip
+    parser.add_argument(
+        "--match-posture",
+        action="store_true",
+        help="take off in the flight's take-off posture and rates too",
+    )
+    parser.add_argument("--start", type=Path, default=None, metavar="NPZ",
+                        help="start from a support_ocp.npz written before (e.g. of a nearer "
+                             "touchdown) instead of the synthesised push-off")  # fmt: skip
     parser.add_argument("--power-limit", type=float, default=None, metavar="W")
     parser.add_argument("--max-iterations", type=int, default=1000)
     parser.add_argument("--no-check", action="store_true", help="skip the synthesis check")
@@ -112,6 +127,8 @@ def main(argv=None):
     if args.fine_knots and args.fine_knots <= args.knots:
         parser.error(f"--fine-knots must exceed --knots ({args.knots}) or be 0, got "
                      f"{args.fine_knots}")  # fmt: skip
+    if args.start is not None and not args.start.is_file():
+        parser.error(f"--start {args.start}: no such file; give a support_ocp.npz")
     if args.max_iterations < 1:
         parser.error("--max-iterations must be > 0")
     scales = args.continuation
@@ -128,7 +145,8 @@ def main(argv=None):
                               fine_knots=args.fine_knots or None, vx=args.vx,
                               vz=args.vz, H=args.H, H_falls=args.H_falls, knots=args.knots,
                               power_limit_w=args.power_limit,
-                              max_iterations=args.max_iterations)  # fmt: skip
+                              max_iterations=args.max_iterations,
+                              match_posture=args.match_posture, start=args.start)  # fmt: skip
     except StudyError as err:
         exit_on_study_error(err, parser.prog)
     low = summary["lowest_scale_solved"]

@@ -200,12 +200,37 @@ def test_the_script_refuses_bad_input_in_one_line(tmp_path, capsys):
         (["--continuation", "2", "3"], "largest first"),
         (["--power-limit", "-5"], "--power-limit must be a positive power"),
         (["--H", "nan"], "--H must be a finite number"),
+        (["--knots", "21", "--fine-knots", "13"], "--fine-knots must exceed --knots (21)"),
+        (["--start", str(tmp_path / "none.npz")], "no such file; give a support_ocp.npz"),
     ):
         with pytest.raises(SystemExit) as exit_info:
             main([*argv, "--out", str(tmp_path / "out")])
         assert exit_info.value.code == 2
         assert message in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
+
+
+def test_a_written_solution_starts_another_study_and_a_foreign_file_is_named(plants, tmp_path):
+    """read_start: the arrays of support_ocp.npz back as a Guess on the time since its first
+    knot; a file without them, or of another model, ends in one line naming it."""
+    from drakesynth.errors import StudyError
+    from drakesynth.optimize.support_results import read_start
+
+    N, nq, nv, nu = 5, plants.nq, plants.plant.num_velocities(), len(plants.tau_names)
+    rng = np.random.default_rng(1)
+    arrays = dict(t=np.linspace(0.3, 0.5, N), q=rng.normal(size=(N, nq)),
+                  v=rng.normal(size=(N, nv)), a=rng.normal(size=(N, nv)),
+                  u=rng.normal(size=(N, nu)), f_contact=rng.normal(size=(N, 2)))  # fmt: skip
+    np.savez(tmp_path / "support_ocp.npz", **arrays)
+    guess, lam = read_start(tmp_path / "support_ocp.npz", plants)
+    assert guess.t == pytest.approx(np.linspace(0.0, 0.2, N))
+    assert np.array_equal(guess.q, arrays["q"]) and np.array_equal(lam, arrays["f_contact"])
+    np.savez(tmp_path / "other.npz", t=arrays["t"])
+    with pytest.raises(StudyError, match="other.npz: not a support_ocp.npz"):
+        read_start(tmp_path / "other.npz", plants)
+    np.savez(tmp_path / "model.npz", **{**arrays, "q": arrays["q"][:, :4]})
+    with pytest.raises(StudyError, match="model.npz: its states are for another model"):
+        read_start(tmp_path / "model.npz", plants)
 
 
 def test_the_knot_dynamics_are_the_synthesis_of_the_same_instant(plants):

@@ -86,3 +86,21 @@ def write_support_study(out_dir, plants, summary: dict, best, progress=print) ->
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out_dir
+
+
+def read_start(path, plants):
+    """(Guess, force samples (N, 2) [N]) from a written support_ocp.npz, to start another study
+    from it (``--start``). Raises StudyError naming the file when it is not one."""
+    from drakesynth.errors import StudyError
+    from drakesynth.optimize.flight_guess import Guess
+
+    try:
+        d = np.load(path)
+        t, q, v, a, u, f = (d[k] for k in ("t", "q", "v", "a", "u", "f_contact"))
+    except (OSError, ValueError, KeyError) as err:
+        raise StudyError(f"{path}: not a support_ocp.npz of optimize_support.py ({err}); give "
+                         "the file a support study wrote") from None  # fmt: skip
+    if q.shape[1] != plants.nq or u.shape[1] != len(plants.tau_names):
+        raise StudyError(f"{path}: its states are for another model ({q.shape[1]} positions, "
+                         f"this one has {plants.nq}); give a file this model wrote")  # fmt: skip
+    return Guess(t - t[0], q, v, a, u), f
