@@ -55,10 +55,8 @@ def build_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, knots=21, power_limi
     config = SupportOcpConfig(knots=knots, power_limit_w=power_limit_w,
                               max_iterations=max_iterations)  # fmt: skip
     if start is not None:
-        guess, lam = read_start(start, plants)
-    else:
-        guess, lam = touchdown_guess(plants, (vx, vz), H, progress=progress)
-    return plants, goal, config, guess, lam
+        return plants, goal, config, *read_start(start, plants)
+    return plants, goal, config, *touchdown_guess(plants, (vx, vz), H, progress=progress)
 
 
 def run(out=None, scales=DEFAULT_SCALES, check=True, progress=print, command=None,
@@ -76,6 +74,7 @@ def run(out=None, scales=DEFAULT_SCALES, check=True, progress=print, command=Non
             "H": goal.H_touchdown,
             "H_falls": goal.H_falls,
         },  # fmt: skip
+        "match_posture": goal.match_posture,
         "knots": config.knots,
         "fine_knots": fine_knots,
         "best_knots": None if best is None else best.knots,
