@@ -26,7 +26,9 @@ from drakesynth.optimize.support_guess import guess_from_push_off, pinned
 from drakesynth.optimize.support_ocp import SupportGoal, SupportOcp, SupportOcpConfig
 from drakesynth.optimize.support_synthesis import agreement, synthesise
 
-DEFAULT_SCALES = (5.0, 3.0, 2.0, 1.5, 1.25, 1.0)
+# steps of at most a fifth below 3 x: on 21 knots 3 -> 2.5 -> 2.2 solved in 15 s each where
+# 3 -> 2 crept for 170 iterations (measured)
+DEFAULT_SCALES = (5.0, 3.0, 2.5, 2.2, 2.0, 1.75, 1.5, 1.25, 1.0)
 TRACK_SCALE = 100.0  # x the torque maxima: the feasible start's bound (effectively none)
 AGREE_CONTACT_S, AGREE_H = 0.005, 1.0  # s, kg m^2/s: the synthesis agrees (``agrees``)
 
