@@ -40,8 +40,8 @@ from drakesynth.optimize.support_study import (  # noqa: E402
 )
 
 
-def build_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, knots=21, power_limit_w=None,
-                  max_iterations=1000, match_posture=False, start=None,
+def build_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, knots=13, power_limit_w=None,
+                  max_iterations=300, match_posture=False, start=None,
                   progress=print):  # fmt: skip
     """(plants, goal, config, guess, force guess) of the study; the guess from ``start`` (a
     support_ocp.npz) if given, else the packaged push-off synthesised from the touchdown."""
@@ -99,7 +99,7 @@ def main(argv=None):
                         help="touchdown central momentum, backward + [kg m^2/s]")  # fmt: skip
     parser.add_argument("--H-falls", action="store_true",
                         help="the momentum at take-off no larger than at touchdown")  # fmt: skip
-    parser.add_argument("--knots", type=int, default=21, help="the continuation's grid")
+    parser.add_argument("--knots", type=int, default=13, help="the continuation's grid")
     parser.add_argument("--fine-knots", type=int, default=41,
                         help="the best stage solved again on this grid, the continuation "
                              "resumed there (0: none)")  # fmt: skip
@@ -114,7 +114,12 @@ def main(argv=None):
                         help="start from a support_ocp.npz written before (e.g. of a nearer "
                              "touchdown) instead of the synthesised push-off")  # fmt: skip
     parser.add_argument("--power-limit", type=float, default=None, metavar="W")
-    parser.add_argument("--max-iterations", type=int, default=1000)
+    parser.add_argument(
+        "--max-iterations",
+        type=int,
+        default=300,
+        help="SNOPT's major iterations per stage (the feasible start: 1000)",
+    )
     parser.add_argument("--no-check", action="store_true", help="skip the synthesis check")
     args = parser.parse_args(argv)
     check_out_dir(parser, args.out)

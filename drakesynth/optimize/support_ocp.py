@@ -118,7 +118,9 @@ class SupportOcpConfig:
     optimality: float = 1e-2
     cost_weight: float = 1e-2
     acceleration_weight: float = 1e-3
-    max_iterations: int = 1000
+    # a continuation stage that solved took 11-194 major iterations on 13-41 knots, and one that
+    # did not crept on (measured); the feasible start gets TRACK_ITERATIONS (support_study)
+    max_iterations: int = 300
     log_file: str | None = None
     # SNOPT's limited-memory Hessian with 100 updates, not its default 10: on 41 knots at
     # 2.2 x the default crept in steps of 5e-4 with the rows at 2e-3 (stopped after 96

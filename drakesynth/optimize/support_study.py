@@ -30,6 +30,7 @@ from drakesynth.optimize.support_synthesis import agreement, synthesise
 # 3 -> 2 crept for 170 iterations (measured)
 DEFAULT_SCALES = (5.0, 3.0, 2.5, 2.2, 2.0, 1.75, 1.5, 1.25, 1.0)
 TRACK_SCALE = 100.0  # x the torque maxima: the feasible start's bound (effectively none)
+TRACK_ITERATIONS = 1000  # the feasible start took 306 and 407 on 13 and 21 knots (measured)
 AGREE_CONTACT_S, AGREE_H = 0.005, 1.0  # s, kg m^2/s: the synthesis agrees (``agrees``)
 
 
@@ -123,7 +124,9 @@ def continuation(plants, goal, config, guess, lam, ladder, check, progress, refi
         what = "nearest feasible motion" if cost == "track" else f"least {cost}"
         progress(f"support optimisation, {what} at {scale:.3g} x the torque maxima, "
                  f"{config.knots} knots ...")  # fmt: skip
-        stage_config = dataclasses.replace(config, torque_scale=scale, cost=cost)
+        iterations = max(config.max_iterations, TRACK_ITERATIONS if cost == "track" else 0)
+        stage_config = dataclasses.replace(config, torque_scale=scale, cost=cost,
+                                           max_iterations=iterations)  # fmt: skip
         ocp = SupportOcp(plants, goal, stage_config, guess, lam)
         try:
             sol = ocp.solve(progress=progress)
