@@ -97,9 +97,8 @@ def optimise_support(plants, goal: SupportGoal, config: SupportOcpConfig, guess,
     torques bounded at TRACK_SCALE x), then the continuation down ``scales`` (module doc) on
     ``config.knots``; with ``fine_knots``, the best stage (``best_stage``; if no synthesis
     agrees, the lowest solved) solved again on that grid from its solution and the
-    continuation resumed there below its scale. Returns every
-    stage tried, solved ones with their solution, checks and (``check``) synthesis; the
-    feasible start is not checked."""
+    continuation resumed there below its scale. Returns every stage tried, solved ones with
+    their solution, checks and (``check``) synthesis; the feasible start is not checked."""
     ladder = [(TRACK_SCALE, "track")] + [(s, config.cost) for s in scales]
     stages = continuation(plants, goal, config, guess, lam, ladder, check, progress, refinements)
     solved = [s for s in stages if s.solution is not None and s.cost != "track"]
