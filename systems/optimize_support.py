@@ -8,10 +8,11 @@ From a touchdown (CoM velocity, central angular momentum) to the take-off the pa
 starts from, with the balls of the feet on the platform, the force never pulling and within
 friction: the least peak torque ratio, down the torque scales of ``--continuation`` (each
 solution the next one's guess, the first guess the packaged push-off synthesised from the same
-touchdown) on ``--knots``, then the lowest stage whose synthesis agrees solved again on
-``--fine-knots`` and the continuation resumed there. Every solved stage's programs are
-synthesised by eq. (8) on the rigid floor and compared. Writes support_ocp.json, .npz,
-.png/.pdf and synthesis/ into ``--out`` (drakesynth.optimize.support_results), atomically.
+touchdown) on ``--knots``, then the lowest stage whose synthesis agrees (else the lowest
+solved) solved again on ``--fine-knots`` and the continuation resumed there. Every solved
+stage's programs are synthesised by eq. (8) on the rigid floor and compared. Writes
+support_ocp.json, .npz, .png/.pdf and synthesis/ into ``--out``
+(drakesynth.optimize.support_results), atomically.
 """
 
 from __future__ import annotations
@@ -27,36 +28,14 @@ import matplotlib
 matplotlib.use("Agg")
 
 from drakesynth.errors import StudyError, check_out_dir, exit_on_study_error  # noqa: E402
-from drakesynth.optimize.support_ocp import SupportGoal, SupportOcpConfig  # noqa: E402
 from drakesynth.optimize.support_study import (  # noqa: E402
     DEFAULT_SCALES,
-    best_stage,
     finite,
-    flight_takeoff,
     optimise_support,
-    platform_mu,
+    reported_stage,
     stage_json,
-    touchdown_guess,
+    study_problem,
 )
-
-
-def build_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, knots=13, power_limit_w=None,
-                  max_iterations=300, match_posture=False, start=None,
-                  progress=print):  # fmt: skip
-    """(plants, goal, config, guess, force guess) of the study; the guess from ``start`` (a
-    support_ocp.npz) if given, else the packaged push-off synthesised from the touchdown."""
-    from drakesynth.optimize.flight_plant import make_flight_plants
-    from drakesynth.optimize.support_results import read_start
-
-    plants = make_flight_plants()
-    goal = SupportGoal(v_cm_touchdown=(vx, vz), H_touchdown=H, takeoff_state=flight_takeoff(plants),
-                       H_falls=H_falls, match_posture=match_posture,
-                       mu=platform_mu())  # fmt: skip
-    config = SupportOcpConfig(knots=knots, power_limit_w=power_limit_w,
-                              max_iterations=max_iterations)  # fmt: skip
-    if start is not None:
-        return plants, goal, config, *read_start(start, plants)
-    return plants, goal, config, *touchdown_guess(plants, (vx, vz), H, progress=progress)
 
 
 def run(out=None, scales=DEFAULT_SCALES, check=True, progress=print, command=None,
@@ -64,10 +43,10 @@ def run(out=None, scales=DEFAULT_SCALES, check=True, progress=print, command=Non
     """Builds and solves the study; writes it into ``out`` (if given). Returns (stages, summary)."""
     from drakesynth.optimize.support_results import write_support_study
 
-    plants, goal, config, guess, lam = build_problem(progress=progress, **problem)
+    plants, goal, config, guess, lam = study_problem(progress=progress, **problem)
     stages = optimise_support(plants, goal, config, guess, lam, scales, check, progress,
                               fine_knots=fine_knots)  # fmt: skip
-    best = best_stage(stages)
+    best, confirmed = reported_stage(stages)
     summary = {
         "touchdown": {
             "v_cm": list(goal.v_cm_touchdown),
@@ -79,7 +58,8 @@ def run(out=None, scales=DEFAULT_SCALES, check=True, progress=print, command=Non
         "fine_knots": fine_knots,
         "best_knots": None if best is None else best.knots,
         "power_limit_w": config.power_limit_w,
-        "lowest_scale_solved": None if best is None else best.scale,
+        "best_scale": None if best is None else best.scale,
+        "best_confirmed_by_synthesis": confirmed,
         "stages": [stage_json(s) for s in stages],
         "command": command,
     }
@@ -153,9 +133,11 @@ def main(argv=None):
                               match_posture=args.match_posture, start=args.start)  # fmt: skip
     except StudyError as err:
         exit_on_study_error(err, parser.prog)
-    low = summary["lowest_scale_solved"]
-    print(f"lowest torque scale solved: {low if low is not None else 'none'}; wrote {args.out}")
-    return 0 if low is not None else 1
+    best = summary["best_scale"]
+    how = "confirmed" if summary["best_confirmed_by_synthesis"] else "not confirmed"
+    found = "none" if best is None else f"{best:g} x ({how} by the synthesis)"
+    print(f"lowest torque scale solved: {found}; wrote {args.out}")
+    return 0 if best is not None else 1
 
 
 if __name__ == "__main__":

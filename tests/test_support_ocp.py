@@ -124,6 +124,38 @@ def test_snopt_solves_the_static_hold_and_logs_its_major_iterations(plants):
     assert sol.lam[:, 1] == pytest.approx(np.full(len(sol.lam), m * G), rel=1e-6)
 
 
+def test_the_contact_is_held_until_the_last_interval_and_free_at_take_off(plants):
+    """The normal force's lower bound [kN]: 0.1 m g at knots 0..N-2 and midpoints 0..N-3, zero
+    at the last midpoint and the take-off knot."""
+    x = on_the_balls_of_the_feet(plants)
+    u, f = static_torques(plants, x)
+    ocp = static_program(plants, x, u, f)
+    m = plants.plant.CalcTotalMass(plants.plant.CreateDefaultContext())
+    lower = {}
+    for binding in ocp.prog.linear_constraints():
+        name = binding.evaluator().get_description()
+        if name.startswith("contact force unilateral"):
+            lower[name.split("cone")[1]] = binding.evaluator().lower_bound()[0]
+    hold = 0.1 * m * G / 1e3
+    assert lower == pytest.approx({"@0": hold, "@1": hold, "@2": hold, "@3": hold, "@4": 0.0,
+                                   " midpoint@0": hold, " midpoint@1": hold,
+                                   " midpoint@2": hold, " midpoint@3": 0.0}, rel=1e-9)  # fmt: skip
+
+
+def test_a_log_file_kept_holds_one_solve_so_each_history_is_its_own(plants, tmp_path):
+    """SNOPT appends to its print file: two solves into one log_file must each report their
+    own iterations, not the sum."""
+    x = on_the_balls_of_the_feet(plants)
+    u, f = static_torques(plants, x)
+    counts = []
+    for _ in range(2):
+        ocp = static_program(plants, x, u, f)
+        ocp.config.log_file = str(tmp_path / "snopt.log")
+        counts.append(ocp.solve(progress=None).iterations)
+    assert counts[0] >= 1 and counts[1] == counts[0]
+    assert (tmp_path / "snopt.log").read_text().count("S N O P T") == 1  # the last solve only
+
+
 def test_the_touchdown_the_goal_asks_for_is_a_constraint(plants):
     x = on_the_balls_of_the_feet(plants)
     guess = Guess(np.linspace(0.0, 0.1, 3), np.tile(x[: plants.nq], (3, 1)),
@@ -228,9 +260,15 @@ def test_a_written_solution_starts_another_study_and_a_foreign_file_is_named(pla
     np.savez(tmp_path / "other.npz", t=arrays["t"])
     with pytest.raises(StudyError, match="other.npz: not a support_ocp.npz"):
         read_start(tmp_path / "other.npz", plants)
-    np.savez(tmp_path / "model.npz", **{**arrays, "q": arrays["q"][:, :4]})
-    with pytest.raises(StudyError, match="model.npz: its states are for another model"):
+    np.savez(tmp_path / "model.npz", **{**arrays, "u": arrays["u"][:, :4]})
+    with pytest.raises(StudyError, match=r"model.npz: its u is \(5, 4\), this model needs"):
         read_start(tmp_path / "model.npz", plants)
+    np.save(tmp_path / "plain.npy", arrays["q"])
+    with pytest.raises(StudyError, match="plain.npy: not a support_ocp.npz"):
+        read_start(tmp_path / "plain.npy", plants)
+    (tmp_path / "broken.npz").write_bytes(b"PK\x03\x04 not a zip")
+    with pytest.raises(StudyError, match="broken.npz: not a support_ocp.npz"):
+        read_start(tmp_path / "broken.npz", plants)
 
 
 def test_the_knot_dynamics_are_the_synthesis_of_the_same_instant(plants):
@@ -344,7 +382,8 @@ def test_the_study_refined_onto_a_finer_grid_writes_a_push_off_its_synthesis_con
     summary = json.loads((out / "support_ocp.json").read_text())
     stages = summary["stages"]
     assert [(s["cost"], s["knots"]) for s in stages] == [("track", 7), ("peak", 7), ("peak", 13)]
-    assert summary["best_knots"] == 13 and summary["lowest_scale_solved"] == 5.0
+    assert summary["best_knots"] == 13 and summary["best_scale"] == 5.0
+    assert summary["best_confirmed_by_synthesis"]
     stage = stages[2]
     assert stage["synthesis_agrees"] and stage["iterations"] >= 1
     checks = stage["checks"]

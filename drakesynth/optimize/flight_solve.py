@@ -48,6 +48,7 @@ class FlightOcpSolve:
             # the solver writes its log while it runs: to log_file if given (to follow a long
             # solve), else to a temporary file read back for the history
             log = Path(config.log_file) if config.log_file else Path(tmp) / "solver.out"
+            log.unlink(missing_ok=True)  # SNOPT appends: one solve per file, one history
             if config.solver == "snopt":
                 solver = SnoptSolver()
                 for key, value in (

@@ -13,7 +13,8 @@ collocation midpoint:
     place of the midpoint base rows
     p_WC(q_k) = p_WP, G v_k = 0, G a_k + Gdot v_k = 0 at every knot (PointMotion)
     f_z >= 0,  |f_x| <= mu f_z  at knots and midpoints (never pulling, within friction), and
-    f_z >= hold_force_bw m g before the take-off knot (the contact held, below)
+    f_z >= hold_force_bw m g at the knots before the take-off and the midpoints before the
+    last interval (the contact held, below; over the last interval f_z falls to zero)
     lambda_(N-1) = 0 (the force has vanished at take-off; ``force_free_takeoff``)
     the heel at or above the top (z >= h - 1 mm)
 
@@ -94,7 +95,7 @@ class SupportGoal:
     takeoff_rate_limit: float | None = 10.0  # rad/s, every hinge at take-off (not with match)
     H_falls: bool = False
     force_free_takeoff: bool = True
-    hold_force_bw: float = 0.1  # f_z at least this [body weights] before the take-off knot
+    hold_force_bw: float = 0.1  # f_z at least this [body weights] before the last interval
     contact_point: str = "metatarsal_medial"
     platform_height: float = 0.0  # m
     mu: float = 1.0  # friction; the study reads the platform model's (support_study.platform_mu)
@@ -122,11 +123,15 @@ class SupportOcpConfig:
     # did not crept on (measured); the feasible start gets TRACK_ITERATIONS (support_study)
     max_iterations: int = 300
     log_file: str | None = None
-    # SNOPT's limited-memory Hessian with 100 updates, not its default 10: on 41 knots at
-    # 2.2 x the default crept in steps of 5e-4 with the rows at 2e-3 (stopped after 96
-    # iterations); with 100 it solved in 57 iterations, 122 s (a full-memory Hessian: 12 s
-    # per iteration; measured)
-    solver_options: dict = field(default_factory=lambda: {"Hessian updates": 100})
+    solver_options: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        # SNOPT's limited-memory Hessian with 100 updates, not its default 10: on 41 knots at
+        # 2.2 x the default crept in steps of 5e-4 with the rows at 2e-3 (stopped after 96
+        # iterations); with 100 it solved in 57 iterations, 122 s (a full-memory Hessian: 12 s
+        # per iteration; measured)
+        if self.solver == "snopt":
+            self.solver_options = {"Hessian updates": 100, **self.solver_options}
 
 
 class SupportOcp(FlightOcpSolve):
@@ -215,8 +220,10 @@ class SupportOcp(FlightOcpSolve):
         cone = np.array([[0.0, 1.0], [1.0, -goal.mu], [-1.0, -goal.mu]])
         hi = np.array([np.inf, 0.0, 0.0])
         plant = self.plants.plant
-        hold = goal.hold_force_bw * plant.CalcTotalMass(plant.CreateDefaultContext()) * 9.81
-        N = self.config.knots
+        weight = -plant.CalcTotalMass(plant.CreateDefaultContext()) * plant.gravity_field(
+        ).gravity_vector()[2]  # fmt: skip
+        hold, N = goal.hold_force_bw * weight, self.config.knots
+        # held: knots 0 .. N-2 and midpoints 0 .. N-3; the last interval's midpoint is free
         for rows, at, last in ((self.lam, "", N - 1), (self.lam_c, " midpoint", N - 2)):
             for k, f in enumerate(rows):
                 lo = np.array([hold / F_SCALE if k < last else 0.0, -np.inf, -np.inf])

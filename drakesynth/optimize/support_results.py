@@ -94,13 +94,21 @@ def read_start(path, plants):
     from drakesynth.errors import StudyError
     from drakesynth.optimize.flight_guess import Guess
 
+    names = ("t", "q", "v", "a", "u", "f_contact")
     try:
-        d = np.load(path)
-        t, q, v, a, u, f = (d[k] for k in ("t", "q", "v", "a", "u", "f_contact"))
-    except (OSError, ValueError, KeyError) as err:
+        with np.load(path) as d:
+            t, q, v, a, u, f = (np.asarray(d[k], float) for k in names)
+    except Exception as err:  # not an .npz, a corrupt one, or one without these arrays
         raise StudyError(f"{path}: not a support_ocp.npz of optimize_support.py ({err}); give "
                          "the file a support study wrote") from None  # fmt: skip
-    if q.shape[1] != plants.nq or u.shape[1] != len(plants.tau_names):
-        raise StudyError(f"{path}: its states are for another model ({q.shape[1]} positions, "
-                         f"this one has {plants.nq}); give a file this model wrote")  # fmt: skip
+    nv = plants.plant.num_velocities()
+    widths = dict(q=plants.nq, v=nv, a=nv, u=len(plants.tau_names), f_contact=2)
+    for name, x in zip(names[1:], (q, v, a, u, f), strict=True):
+        if x.ndim != 2 or x.shape != (len(t), widths[name]):
+            need = (len(t), widths[name])
+            raise StudyError(f"{path}: its {name} is {x.shape}, this model needs {need}; "
+                             "give a file this model wrote")  # fmt: skip
+    if t.ndim != 1 or len(t) < 3 or not np.all(np.diff(t) > 0) or not np.all(np.isfinite(q)):
+        raise StudyError(f"{path}: its times are not increasing over 3 or more knots, or its "
+                         "states are not finite; give a file a support study wrote")  # fmt: skip
     return Guess(t - t[0], q, v, a, u), f

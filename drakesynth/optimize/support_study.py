@@ -101,8 +101,7 @@ def optimise_support(plants, goal: SupportGoal, config: SupportOcpConfig, guess,
     their solution, checks and (``check``) synthesis; the feasible start is not checked."""
     ladder = [(TRACK_SCALE, "track")] + [(s, config.cost) for s in scales]
     stages = continuation(plants, goal, config, guess, lam, ladder, check, progress, refinements)
-    solved = [s for s in stages if s.solution is not None and s.cost != "track"]
-    start = best_stage(stages) or min(solved, key=lambda s: s.scale, default=None)
+    start, _ = reported_stage(stages)
     if fine_knots is None or start is None:
         return stages
     fine = dataclasses.replace(config, knots=int(fine_knots))
@@ -184,6 +183,37 @@ def best_stage(stages) -> Stage | None:
     if any(s.agreement for s in solved):
         solved = [s for s in solved if agrees(s)]
     return min(solved, key=lambda s: (-s.knots, s.scale)) if solved else None
+
+
+def reported_stage(stages) -> tuple[Stage | None, bool]:
+    """(stage, confirmed): ``best_stage`` and whether its synthesis agrees, or, when no
+    synthesis agrees, the solved stage on the finest grid at the lowest scale, unconfirmed."""
+    best = best_stage(stages)
+    if best is not None:
+        return best, agrees(best)
+    solved = [s for s in stages if s.solution is not None and s.cost != "track"]
+    return min(solved, key=lambda s: (-s.knots, s.scale), default=None), False
+
+
+def study_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, knots=13, power_limit_w=None,
+                  max_iterations=300, match_posture=False, start=None,
+                  progress=print):  # fmt: skip
+    """(plants, goal, config, guess, force guess) of the study from a touchdown (CoM velocity
+    [m/s], central momentum [kg m^2/s]) to the packaged flight's take-off; the guess from
+    ``start`` (a support_ocp.npz) if given, else the packaged push-off synthesised from the
+    touchdown."""
+    from drakesynth.optimize.flight_plant import make_flight_plants
+    from drakesynth.optimize.support_results import read_start
+
+    plants = make_flight_plants()
+    goal = SupportGoal(v_cm_touchdown=(vx, vz), H_touchdown=H, takeoff_state=flight_takeoff(plants),
+                       H_falls=H_falls, match_posture=match_posture,
+                       mu=platform_mu())  # fmt: skip
+    config = SupportOcpConfig(knots=knots, power_limit_w=power_limit_w,
+                              max_iterations=max_iterations)  # fmt: skip
+    if start is not None:
+        return plants, goal, config, *read_start(start, plants)
+    return plants, goal, config, *touchdown_guess(plants, (vx, vz), H, progress=progress)
 
 
 def stage_json(stage: Stage) -> dict:
