@@ -113,8 +113,8 @@ class SupportOcpConfig:
     # SNOPT: IPOPT (limited-memory Hessian) ran into 1000 iterations on 7 and 11 knots where
     # SNOPT solved the 7-knot problem in 24 s (measured)
     solver: str = "snopt"
-    # SNOPT's feasibility and optimality: at 1e-6 and 1e-4 it met the rows to 2e-6 within 7
-    # iterations on 21 knots and then wandered in steps of 1e-3 to "numerical difficulties"
+    # measured: at optimality 1e-4 a 13-knot stage, feasible at iteration 9, crept 80 more; at
+    # feasibility 1e-6 a 21-knot one met its rows to 1.7e-6, then "numerical difficulties"
     tolerance: float = 1e-5
     optimality: float = 1e-2
     cost_weight: float = 1e-2
