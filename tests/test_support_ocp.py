@@ -366,6 +366,54 @@ def test_the_best_stage_is_the_lowest_scale_on_the_finest_grid_whose_synthesis_a
     assert best_stage([failed]) is None
 
 
+def test_the_continuation_retries_a_failed_stage_and_resumes_on_the_fine_grid(monkeypatch):
+    """optimise_support's order of solves, with the program replaced by one that solves down to
+    2.5 x on 13 knots and 3 x on 41: a failure is retried after the geometric mean once
+    (``refinements=1``), then the best coarse stage is solved on the fine grid and the
+    ladder resumes below it."""
+    from types import SimpleNamespace
+
+    from drakesynth.optimize import support_study
+    from drakesynth.optimize.flight_goal import FlightInfeasible
+
+    tried = []
+
+    class Program:
+        def __init__(self, plants, goal, config, guess, lam):
+            self.config, self.p_WP = config, None
+
+        def solve(self, progress=None):
+            knots, scale = self.config.knots, self.config.torque_scale
+            tried.append((knots, round(scale, 3)))
+            if scale < {13: 2.5, 41: 3.0}[knots]:
+                raise FlightInfeasible("kIterationLimit", [])
+            return SimpleNamespace(
+                status="kSolutionFound", iterations=5, wall_time=1.0, scale=scale
+            )
+
+    def confirm(plants, goal, ocp, stage, progress=None):
+        stage.agreement = {"contact_time_s": [0.3, 0.3], "H_takeoff": [118.9, 118.9]}
+
+    monkeypatch.setattr(support_study, "SupportOcp", Program)
+
+    def checks(plants, sol, p_WP):
+        return {"peak_torque_ratio": {"knee": sol.scale}}
+
+    monkeypatch.setattr(support_study, "support_checks", checks)
+    monkeypatch.setattr(support_study, "solution_guess", lambda sol: (None, None))
+    monkeypatch.setattr(support_study, "check_stage", confirm)
+    config = SupportOcpConfig(knots=13)
+    stages = support_study.optimise_support(None, SupportGoal(), config, None, None,
+                                            scales=(5.0, 3.0, 2.0), progress=lambda m: None,
+                                            refinements=1, fine_knots=41)  # fmt: skip
+    assert tried == [(13, 100.0), (13, 5.0), (13, 3.0), (13, 2.0), (13, 2.449), (41, 3.0),
+                     (41, 2.0), (41, 2.449)]  # fmt: skip
+    best = support_study.best_stage(stages)
+    assert (best.knots, best.scale) == (41, 3.0)
+    assert [s.solution is None for s in stages] == [False, False, False, True, True, False,
+                                                    True, True]  # fmt: skip
+
+
 @pytest.mark.slow
 def test_the_study_refined_onto_a_finer_grid_writes_a_push_off_its_synthesis_confirms(tmp_path):
     """systems/optimize_support.py on 7 knots at 5 x, then 13: the feasible start, the coarse
