@@ -8,11 +8,11 @@ From a touchdown (CoM velocity, central angular momentum) to the take-off the pa
 starts from, with the balls of the feet on the platform, the force never pulling and within
 friction: the least peak torque ratio, down the torque scales of ``--continuation`` (each
 solution the next one's guess, the first guess the packaged push-off synthesised from the same
-touchdown) on ``--knots``, then the lowest stage whose synthesis agrees (else the lowest
-solved) solved again on ``--fine-knots`` and the continuation resumed there. Every solved
-stage's programs are synthesised by eq. (8) on the rigid floor and compared. Writes
-support_ocp.json, .npz, .png/.pdf and synthesis/ into ``--out``
-(drakesynth.optimize.support_results), atomically.
+touchdown) on ``--knots``, then on each grid of ``--fine-knots`` in turn the previous grid's
+lowest stage whose synthesis agrees (else the lowest solved) solved again and the
+continuation resumed there. Every solved stage's programs are synthesised by eq. (8) on the
+rigid floor and compared. Writes support_ocp.json, .npz, .png/.pdf and synthesis/ into
+``--out`` (drakesynth.optimize.support_results), atomically.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from drakesynth.optimize.support_study import (  # noqa: E402
 
 
 def run(out=None, scales=DEFAULT_SCALES, check=True, progress=print, command=None,
-        fine_knots=None, **problem):  # fmt: skip
+        fine_knots=(), **problem):  # fmt: skip
     """Builds and solves the study; writes it into ``out`` (if given). Returns (stages, summary)."""
     from drakesynth.optimize.support_results import write_support_study
 
@@ -55,7 +55,7 @@ def run(out=None, scales=DEFAULT_SCALES, check=True, progress=print, command=Non
         },  # fmt: skip
         "match_posture": goal.match_posture,
         "knots": config.knots,
-        "fine_knots": fine_knots,
+        "fine_knots": list(fine_knots),
         "best_knots": None if best is None else best.knots,
         "power_limit_w": config.power_limit_w,
         "best_scale": None if best is None else best.scale,
@@ -80,9 +80,9 @@ def main(argv=None):
     parser.add_argument("--H-falls", action="store_true",
                         help="the momentum at take-off no larger than at touchdown")  # fmt: skip
     parser.add_argument("--knots", type=int, default=13, help="the continuation's grid")
-    parser.add_argument("--fine-knots", type=int, default=41,
-                        help="the best stage solved again on this grid, the continuation "
-                             "resumed there (0: none)")  # fmt: skip
+    parser.add_argument("--fine-knots", type=int, nargs="*", default=[21, 41], metavar="N",
+                        help="finer grids in turn, the best stage solved again on each "
+                             "(none: the option alone)")  # fmt: skip
     parser.add_argument("--continuation", type=float, nargs="+", default=list(DEFAULT_SCALES),
                         metavar="SCALE", help="torque scales, largest first")  # fmt: skip
     parser.add_argument(
@@ -108,8 +108,9 @@ def main(argv=None):
             parser.error(f"--{name} must be a finite number")
     if args.knots < 5:
         parser.error(f"--knots must be at least 5, got {args.knots}")
-    if args.fine_knots and args.fine_knots <= args.knots:
-        parser.error(f"--fine-knots must exceed --knots ({args.knots}) or be 0, got "
+    grids = [args.knots, *args.fine_knots]
+    if any(b <= a for a, b in zip(grids[:-1], grids[1:], strict=True)):
+        parser.error(f"--fine-knots must rise above --knots ({args.knots}), got "
                      f"{args.fine_knots}")  # fmt: skip
     if args.start is not None and not args.start.is_file():
         parser.error(f"--start {args.start}: no such file; give a support_ocp.npz")
@@ -126,7 +127,7 @@ def main(argv=None):
     command = "python systems/optimize_support.py " + shlex.join(given)
     try:
         stages, summary = run(args.out, scales, not args.no_check, command=command,
-                              fine_knots=args.fine_knots or None, vx=args.vx,
+                              fine_knots=args.fine_knots, vx=args.vx,
                               vz=args.vz, H=args.H, H_falls=args.H_falls, knots=args.knots,
                               power_limit_w=args.power_limit,
                               max_iterations=args.max_iterations,

@@ -232,7 +232,8 @@ def test_the_script_refuses_bad_input_in_one_line(tmp_path, capsys):
         (["--continuation", "2", "3"], "largest first"),
         (["--power-limit", "-5"], "--power-limit must be a positive power"),
         (["--H", "nan"], "--H must be a finite number"),
-        (["--knots", "21", "--fine-knots", "13"], "--fine-knots must exceed --knots (21)"),
+        (["--knots", "21", "--fine-knots", "13"], "--fine-knots must rise above --knots (21)"),
+        (["--fine-knots", "41", "21"], "--fine-knots must rise above --knots (13)"),
         (["--start", str(tmp_path / "none.npz")], "no such file; give a support_ocp.npz"),
     ):
         with pytest.raises(SystemExit) as exit_info:
@@ -405,7 +406,7 @@ def test_the_continuation_retries_a_failed_stage_and_resumes_on_the_fine_grid(mo
     config = SupportOcpConfig(knots=13)
     stages = support_study.optimise_support(None, SupportGoal(), config, None, None,
                                             scales=(5.0, 3.0, 2.0), progress=lambda m: None,
-                                            refinements=1, fine_knots=41)  # fmt: skip
+                                            refinements=1, fine_knots=(41,))  # fmt: skip
     assert tried == [(13, 100.0), (13, 5.0), (13, 3.0), (13, 2.0), (13, 2.449), (41, 3.0),
                      (41, 2.0), (41, 2.449)]  # fmt: skip
     best = support_study.best_stage(stages)

@@ -92,23 +92,28 @@ def solution_guess(sol) -> tuple[Guess, np.ndarray]:
 
 def optimise_support(plants, goal: SupportGoal, config: SupportOcpConfig, guess, lam,
                      scales=DEFAULT_SCALES, check=True, progress=print, refinements=2,
-                     fine_knots=None) -> list[Stage]:  # fmt: skip
+                     fine_knots=()) -> list[Stage]:  # fmt: skip
     """A feasible start (the motion nearest the guess's hinges that meets every constraint,
     torques bounded at TRACK_SCALE x), then the continuation down ``scales`` (module doc) on
-    ``config.knots``; with ``fine_knots``, the best stage (``best_stage``; if no synthesis
-    agrees, the lowest solved) solved again on that grid from its solution and the
-    continuation resumed there below its scale. Returns every stage tried, solved ones with
-    their solution, checks and (``check``) synthesis; the feasible start is not checked."""
+    ``config.knots``; then for each grid of ``fine_knots`` in turn, the previous grid's best
+    stage (``best_stage``; if no synthesis agrees, the lowest solved) solved again on it from
+    its solution and the continuation resumed there below its scale. Returns every stage
+    tried, solved ones with their solution, checks and (``check``) synthesis; the feasible
+    start is not checked."""
     ladder = [(TRACK_SCALE, "track")] + [(s, config.cost) for s in scales]
     stages = continuation(plants, goal, config, guess, lam, ladder, check, progress, refinements)
-    start, _ = reported_stage(stages)
-    if fine_knots is None or start is None:
-        return stages
-    fine = dataclasses.replace(config, knots=int(fine_knots))
-    ladder = [(start.scale, config.cost)] + [(s, config.cost) for s in scales if s < start.scale]
-    guess, lam = solution_guess(start.solution)
-    return stages + continuation(plants, goal, fine, guess, lam, ladder, check, progress,
-                                 refinements)  # fmt: skip
+    grid = stages
+    for knots in fine_knots or ():
+        start, _ = reported_stage(grid)
+        if start is None:
+            break
+        fine = dataclasses.replace(config, knots=int(knots))
+        ladder = [(start.scale, config.cost)] + [(s, config.cost) for s in scales
+                                                 if s < start.scale]  # fmt: skip
+        guess, lam = solution_guess(start.solution)
+        grid = continuation(plants, goal, fine, guess, lam, ladder, check, progress, refinements)
+        stages = stages + grid
+    return stages
 
 
 def continuation(plants, goal, config, guess, lam, ladder, check, progress, refinements):
