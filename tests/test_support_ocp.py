@@ -346,16 +346,19 @@ def test_the_knot_dynamics_are_the_synthesis_of_the_same_instant(plants):
 
 def test_the_best_stage_is_the_lowest_scale_on_the_finest_grid_whose_synthesis_agrees():
     """best_stage: the feasible start never, a synthesis that took off early never, the finer
-    grid before the lower scale; without any synthesis, the lowest scale solved."""
-    from drakesynth.optimize.support_study import Stage, agrees, best_stage
+    grid before the lower scale; without any synthesis, the lowest scale solved.
+    reported_stage: confirmed only where the synthesis's torques agree too."""
+    from drakesynth.optimize.support_study import Stage, agrees, best_stage, reported_stage
 
-    def stage(scale, knots, contact=(0.30, 0.30), H=(118.9, 118.8), cost="peak"):
-        agreement = None if contact is None else {"contact_time_s": contact, "H_takeoff": H}
+    def stage(scale, knots, contact=(0.30, 0.30), H=(118.9, 118.8), cost="peak", peak=None):
+        agreement = None if contact is None else {
+            "contact_time_s": contact, "H_takeoff": H,
+            "peak_torque_ratio": [scale, scale if peak is None else peak]}  # fmt: skip
         return Stage(scale, "kSolutionFound", cost, knots, solution=object(), agreement=agreement)
 
     early = stage(2.0, 21, contact=(0.35, 0.07), H=(118.9, -15.0))  # measured: lift-off
     off_H = stage(2.1, 21, H=(118.9, 116.0))
-    coarse, fine = stage(2.2, 21), stage(2.5, 41)
+    coarse, fine = stage(2.2, 21), stage(2.5, 41, peak=2.53)
     track = stage(1.0, 41, cost="track")
     assert not agrees(early) and not agrees(off_H) and agrees(coarse)
     assert best_stage([track, early, off_H, coarse, fine]) is fine
@@ -365,6 +368,13 @@ def test_the_best_stage_is_the_lowest_scale_on_the_finest_grid_whose_synthesis_a
     assert best_stage(unchecked) is unchecked[1]
     failed = Stage(1.5, "kIterationLimit", "peak", 21)
     assert best_stage([failed]) is None
+    # measured on 21 knots: take-off and momentum agree at 2 x, the synthesis peaks at 6.43 x
+    between = stage(2.0, 41, peak=6.43)
+    assert agrees(between) and not agrees(between, torques=True) and agrees(fine, torques=True)
+    assert reported_stage([fine, between]) == (fine, True)
+    assert reported_stage([between]) == (between, False)
+    assert reported_stage([early]) == (early, False)  # solved, nothing agrees
+    assert reported_stage([failed, track]) == (None, False)
 
 
 def test_the_continuation_retries_a_failed_stage_and_resumes_on_the_fine_grid(monkeypatch):

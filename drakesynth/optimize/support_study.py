@@ -31,7 +31,9 @@ from drakesynth.optimize.support_synthesis import agreement, synthesise
 DEFAULT_SCALES = (5.0, 3.0, 2.5, 2.2, 2.0, 1.75, 1.5, 1.25, 1.0)
 TRACK_SCALE = 100.0  # x the torque maxima: the feasible start's bound (effectively none)
 TRACK_ITERATIONS = 1000  # the feasible start took 306 and 407 on 13 and 21 knots (measured)
-AGREE_CONTACT_S, AGREE_H = 0.005, 1.0  # s, kg m^2/s: the synthesis agrees (``agrees``)
+# the synthesis agrees (``agrees``): take-off within 5 ms, H within 1 kg m^2/s, peak torque
+# ratio within 1.1 x the optimisation's (as the flight's syntheses, README)
+AGREE_CONTACT_S, AGREE_H, AGREE_TORQUE = 0.005, 1.0, 1.1
 
 
 @dataclass
@@ -96,15 +98,16 @@ def optimise_support(plants, goal: SupportGoal, config: SupportOcpConfig, guess,
     """A feasible start (the motion nearest the guess's hinges that meets every constraint,
     torques bounded at TRACK_SCALE x), then the continuation down ``scales`` (module doc) on
     ``config.knots``; then for each grid of ``fine_knots`` in turn, the previous grid's best
-    stage (``best_stage``; if no synthesis agrees, the lowest solved) solved again on it from
-    its solution and the continuation resumed there below its scale. Returns every stage
-    tried, solved ones with their solution, checks and (``check``) synthesis; the feasible
-    start is not checked."""
+    stage (``best_stage``: take-off and momentum agree; else the lowest solved) solved again
+    on it from its solution and the continuation resumed there below its scale. Returns
+    every stage tried, solved ones with their solution, checks and (``check``) synthesis;
+    the feasible start is not checked."""
     ladder = [(TRACK_SCALE, "track")] + [(s, config.cost) for s in scales]
     stages = continuation(plants, goal, config, guess, lam, ladder, check, progress, refinements)
     grid = stages
     for knots in fine_knots or ():
-        start, _ = reported_stage(grid)
+        solved = [s for s in grid if s.solution is not None and s.cost != "track"]
+        start = best_stage(grid) or min(solved, key=lambda s: s.scale, default=None)
         if start is None:
             break
         fine = dataclasses.replace(config, knots=int(knots))
@@ -171,31 +174,40 @@ def check_stage(plants, goal, ocp, stage: Stage, progress=print) -> None:
              f"{ct[0]:.3f}), H {H[1]:.1f} ({H[0]:.1f}), peak {peak[1]:.2f} x")  # fmt: skip
 
 
-def agrees(stage: Stage) -> bool:
+def agrees(stage: Stage, torques: bool = False) -> bool:
     """The synthesis of the stage's programs took off within AGREE_CONTACT_S of the
-    optimisation with H within AGREE_H (the transcription did not carry the solution)."""
+    optimisation with H within AGREE_H (the transcription did not carry the solution); with
+    ``torques``, its peak torque ratio also within AGREE_TORQUE of the optimisation's (the
+    torques between the knots: on 21 knots at 2 x the synthesis took off with the
+    optimisation but peaked at 6.43 x, measured)."""
     a = stage.agreement
     if not a or "synthesis_failed" in a:
         return False
     (ct0, ct1), (H0, H1) = a["contact_time_s"], a["H_takeoff"]
-    return abs(ct1 - ct0) <= AGREE_CONTACT_S and abs(H1 - H0) <= AGREE_H
+    if abs(ct1 - ct0) > AGREE_CONTACT_S or abs(H1 - H0) > AGREE_H:
+        return False
+    return not torques or a["peak_torque_ratio"][1] <= AGREE_TORQUE * a["peak_torque_ratio"][0]
 
 
-def best_stage(stages) -> Stage | None:
+def best_stage(stages, torques: bool = False) -> Stage | None:
     """The solved stage on the finest grid at the lowest torque scale (the feasible start
-    excluded), among those whose synthesis agrees if any was synthesised."""
+    excluded), among those whose synthesis agrees (``agrees``) if any was synthesised."""
     solved = [s for s in stages if s.solution is not None and s.cost != "track"]
     if any(s.agreement for s in solved):
-        solved = [s for s in solved if agrees(s)]
+        solved = [s for s in solved if agrees(s, torques)]
     return min(solved, key=lambda s: (-s.knots, s.scale)) if solved else None
 
 
 def reported_stage(stages) -> tuple[Stage | None, bool]:
-    """(stage, confirmed): ``best_stage`` and whether its synthesis agrees, or, when no
-    synthesis agrees, the solved stage on the finest grid at the lowest scale, unconfirmed."""
+    """(stage, confirmed): the best stage whose synthesis agrees in its torques too
+    (confirmed), else the best that agrees in take-off and momentum, else the solved stage on
+    the finest grid at the lowest scale (both unconfirmed)."""
+    best = best_stage(stages, torques=True)
+    if best is not None:
+        return best, agrees(best, torques=True)
     best = best_stage(stages)
     if best is not None:
-        return best, agrees(best)
+        return best, False
     solved = [s for s in stages if s.solution is not None and s.cost != "track"]
     return min(solved, key=lambda s: (-s.knots, s.scale), default=None), False
 
@@ -228,6 +240,7 @@ def stage_json(stage: Stage) -> dict:
     if out["checks"]:
         out["checks"] = {k: v for k, v in out["checks"].items() if k != "H_back"}
     out["synthesis_agrees"] = agrees(stage) if stage.agreement else None
+    out["synthesis_agrees_in_torques"] = agrees(stage, True) if stage.agreement else None
     return out
 
 
