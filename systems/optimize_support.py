@@ -8,11 +8,11 @@ From a touchdown (CoM velocity, central angular momentum) to the take-off the pa
 starts from, with the balls of the feet on the platform, the force never pulling and within
 friction: the least peak torque ratio, down the torque scales of ``--continuation`` (each
 solution the next one's guess, the first guess the packaged push-off synthesised from the same
-touchdown) on ``--knots``, then on each grid of ``--fine-knots`` in turn the previous grid's
-lowest stage whose synthesis agrees (else the lowest solved) solved again and the
-continuation resumed there. Every solved stage's programs are synthesised by eq. (8) on the
-rigid floor and compared. Writes support_ocp.json, .npz, .png/.pdf and synthesis/ into
-``--out`` (drakesynth.optimize.support_results), atomically.
+touchdown) on ``--knots``, which ends at its first stage whose synthesis agrees when finer
+grids follow (``--fine-knots``): each starts from the last one's and the finest runs the
+ladder out. Every solved stage's programs are synthesised by eq. (8) on the rigid floor and
+compared. Writes support_ocp.json, .npz, .png/.pdf and synthesis/ into ``--out``
+(drakesynth.optimize.support_results), atomically.
 """
 
 from __future__ import annotations

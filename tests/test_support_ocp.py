@@ -379,9 +379,9 @@ def test_the_best_stage_is_the_lowest_scale_on_the_finest_grid_whose_synthesis_a
 
 def test_the_continuation_retries_a_failed_stage_and_resumes_on_the_fine_grid(monkeypatch):
     """optimise_support's order of solves, with the program replaced by one that solves down to
-    2.5 x on 13 knots and 3 x on 41: a failure is retried after the geometric mean once
-    (``refinements=1``), then the best coarse stage is solved on the fine grid and the
-    ladder resumes below it."""
+    2.5 x on 13 knots and 3 x on 41 and every synthesis agreeing: the coarse grid ends at its
+    first stage that agrees, the fine grid starts from it and runs the ladder out, a failure
+    retried after the geometric mean once (``refinements=1``)."""
     from types import SimpleNamespace
 
     from drakesynth.optimize import support_study
@@ -417,12 +417,10 @@ def test_the_continuation_retries_a_failed_stage_and_resumes_on_the_fine_grid(mo
     stages = support_study.optimise_support(None, SupportGoal(), config, None, None,
                                             scales=(5.0, 3.0, 2.0), progress=lambda m: None,
                                             refinements=1, fine_knots=(41,))  # fmt: skip
-    assert tried == [(13, 100.0), (13, 5.0), (13, 3.0), (13, 2.0), (13, 2.449), (41, 3.0),
-                     (41, 2.0), (41, 2.449)]  # fmt: skip
+    assert tried == [(13, 100.0), (13, 5.0), (41, 5.0), (41, 3.0), (41, 2.0), (41, 2.449)]
     best = support_study.best_stage(stages)
     assert (best.knots, best.scale) == (41, 3.0)
-    assert [s.solution is None for s in stages] == [False, False, False, True, True, False,
-                                                    True, True]  # fmt: skip
+    assert [s.solution is None for s in stages] == [False, False, False, False, True, True]
 
 
 @pytest.mark.slow

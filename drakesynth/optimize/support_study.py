@@ -97,33 +97,39 @@ def optimise_support(plants, goal: SupportGoal, config: SupportOcpConfig, guess,
                      fine_knots=()) -> list[Stage]:  # fmt: skip
     """A feasible start (the motion nearest the guess's hinges that meets every constraint,
     torques bounded at TRACK_SCALE x), then the continuation down ``scales`` (module doc) on
-    ``config.knots``; then for each grid of ``fine_knots`` in turn, the previous grid's best
-    stage (``best_stage``: take-off and momentum agree; else the lowest solved) solved again
-    on it from its solution and the continuation resumed there below its scale. Returns
-    every stage tried, solved ones with their solution, checks and (``check``) synthesis;
-    the feasible start is not checked."""
+    ``config.knots``. With ``fine_knots``, each grid but the last ends at its first stage
+    whose synthesis agrees (coarse grids only warm-start the next: on 13 and 21 knots the
+    syntheses of the lower scales peaked at 4-7 x their bound, measured) and the next grid
+    starts from it (if none agrees, from the highest scale solved), resuming the ladder below
+    its scale; the last grid runs the ladder out. Returns every stage tried, solved ones with
+    their solution, checks and (``check``) synthesis; the feasible start is not checked."""
+    grids = [config.knots, *(fine_knots or ())]
     ladder = [(TRACK_SCALE, "track")] + [(s, config.cost) for s in scales]
-    stages = continuation(plants, goal, config, guess, lam, ladder, check, progress, refinements)
-    grid = stages
-    for knots in fine_knots or ():
+    stages = grid = continuation(plants, goal, config, guess, lam, ladder, check, progress,
+                                 refinements, stop_on_agreement=len(grids) > 1)  # fmt: skip
+    for i, knots in enumerate(grids[1:], start=2):
         solved = [s for s in grid if s.solution is not None and s.cost != "track"]
-        start = best_stage(grid) or min(solved, key=lambda s: s.scale, default=None)
+        start = max([s for s in solved if agrees(s)] or solved, key=lambda s: s.scale,
+                    default=None)  # fmt: skip
         if start is None:
             break
         fine = dataclasses.replace(config, knots=int(knots))
         ladder = [(start.scale, config.cost)] + [(s, config.cost) for s in scales
                                                  if s < start.scale]  # fmt: skip
         guess, lam = solution_guess(start.solution)
-        grid = continuation(plants, goal, fine, guess, lam, ladder, check, progress, refinements)
+        grid = continuation(plants, goal, fine, guess, lam, ladder, check, progress,
+                            refinements, stop_on_agreement=i < len(grids))  # fmt: skip
         stages = stages + grid
     return stages
 
 
-def continuation(plants, goal, config, guess, lam, ladder, check, progress, refinements):
+def continuation(plants, goal, config, guess, lam, ladder, check, progress, refinements,
+                 stop_on_agreement=False):  # fmt: skip
     """The stages of ``ladder`` ((scale, cost) pairs) on ``config.knots``, each solution the
     next one's guess: a stage that fails is retried after one at the geometric mean of its
     scale and the last one solved, up to ``refinements`` in a row (flight_study.refined_scale),
-    else it ends the path."""
+    else it ends the path; with ``stop_on_agreement`` the first stage whose synthesis agrees
+    (``agrees``) ends it too."""
     stages, last, refined, queue = [], None, 0, list(ladder)
     while queue:
         scale, cost = queue.pop(0)
@@ -156,6 +162,8 @@ def continuation(plants, goal, config, guess, lam, ladder, check, progress, refi
             check_stage(plants, goal, ocp, stage, progress)
         stages.append(stage)
         guess, lam = solution_guess(sol)
+        if stop_on_agreement and agrees(stage):
+            break
     return stages
 
 
