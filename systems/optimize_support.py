@@ -2,7 +2,8 @@
 variable (METHOD.md section 6; drakesynth.optimize.support_ocp).
 
     python systems/optimize_support.py --out results/optimize_support
-    python systems/optimize_support.py --vx -4.6 --vz -0.8 --H 128 --H-falls
+    python systems/optimize_support.py --vx -4.0 --vz -0.6 --H 70 --knots 21 --fine-knots \
+        --start results/optimize_support/support_ocp.npz --out results/touchdown_70
 
 From a touchdown (CoM velocity, central angular momentum) to the take-off the packaged flight
 starts from, with the balls of the feet on the platform, the force never pulling and within
