@@ -108,7 +108,7 @@ def optimise_support(plants, goal: SupportGoal, config: SupportOcpConfig, guess,
     stages = grid = continuation(plants, goal, config, guess, lam, ladder, check, progress,
                                  refinements, stop_on_agreement=len(grids) > 1)  # fmt: skip
     for i, knots in enumerate(grids[1:], start=2):
-        solved = [s for s in grid if s.solution is not None and s.cost != "track"]
+        solved = solved_stages(grid)
         start = max([s for s in solved if agrees(s)] or solved, key=lambda s: s.scale,
                     default=None)  # fmt: skip
         if start is None:
@@ -197,13 +197,23 @@ def agrees(stage: Stage, torques: bool = False) -> bool:
     return not torques or a["peak_torque_ratio"][1] <= AGREE_TORQUE * a["peak_torque_ratio"][0]
 
 
+def solved_stages(stages) -> list[Stage]:
+    """The stages that solved, the feasible start excluded."""
+    return [s for s in stages if s.solution is not None and s.cost != "track"]
+
+
+def finest_lowest(stages) -> Stage | None:
+    """The stage on the finest grid at the lowest torque scale (None for none)."""
+    return min(stages, key=lambda s: (-s.knots, s.scale), default=None)
+
+
 def best_stage(stages, torques: bool = False) -> Stage | None:
     """The solved stage on the finest grid at the lowest torque scale (the feasible start
     excluded), among those whose synthesis agrees (``agrees``) if any was synthesised."""
-    solved = [s for s in stages if s.solution is not None and s.cost != "track"]
+    solved = solved_stages(stages)
     if any(s.agreement for s in solved):
         solved = [s for s in solved if agrees(s, torques)]
-    return min(solved, key=lambda s: (-s.knots, s.scale)) if solved else None
+    return finest_lowest(solved)
 
 
 def reported_stage(stages) -> tuple[Stage | None, bool]:
@@ -213,11 +223,7 @@ def reported_stage(stages) -> tuple[Stage | None, bool]:
     best = best_stage(stages, torques=True)
     if best is not None:
         return best, agrees(best, torques=True)
-    best = best_stage(stages)
-    if best is not None:
-        return best, False
-    solved = [s for s in stages if s.solution is not None and s.cost != "track"]
-    return min(solved, key=lambda s: (-s.knots, s.scale), default=None), False
+    return best_stage(stages) or finest_lowest(solved_stages(stages)), False
 
 
 def study_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, knots=13, power_limit_w=None,
