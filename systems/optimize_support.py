@@ -54,6 +54,7 @@ def run(out=None, scales=DEFAULT_SCALES, check=True, progress=print, command=Non
             "H": goal.H_touchdown,
             "H_falls": goal.H_falls,
         },  # fmt: skip
+        "takeoff_vx": None if goal.takeoff_vx is None else list(goal.takeoff_vx),
         "match_posture": goal.match_posture,
         "knots": config.knots,
         "fine_knots": list(fine_knots),
@@ -80,6 +81,9 @@ def main(argv=None):
                         help="touchdown central momentum, backward + [kg m^2/s]")  # fmt: skip
     parser.add_argument("--H-falls", action="store_true",
                         help="the momentum at take-off no larger than at touchdown")  # fmt: skip
+    parser.add_argument("--takeoff-vx", type=float, nargs=2, default=None, metavar=("LO", "HI"),
+                        help="take-off CoM v_x within [LO, HI] m/s instead of the flight's "
+                             "(its rotation does not depend on v_x)")  # fmt: skip
     parser.add_argument("--knots", type=int, default=13, help="the continuation's grid")
     parser.add_argument("--fine-knots", type=int, nargs="*", default=[21, 41], metavar="N",
                         help="finer grids in turn, the best stage solved again on each "
@@ -107,6 +111,9 @@ def main(argv=None):
     for name in ("vx", "vz", "H"):
         if not math.isfinite(getattr(args, name)):
             parser.error(f"--{name} must be a finite number")
+    tvx = args.takeoff_vx
+    if tvx is not None and not (all(map(math.isfinite, tvx)) and tvx[0] <= tvx[1]):
+        parser.error(f"--takeoff-vx LO HI: finite, LO <= HI (m/s), got {tvx}")
     if args.knots < 5:
         parser.error(f"--knots must be at least 5, got {args.knots}")
     grids = [args.knots, *args.fine_knots]
@@ -132,7 +139,8 @@ def main(argv=None):
                               vz=args.vz, H=args.H, H_falls=args.H_falls, knots=args.knots,
                               power_limit_w=args.power_limit,
                               max_iterations=args.max_iterations,
-                              match_posture=args.match_posture, start=args.start)  # fmt: skip
+                              match_posture=args.match_posture, start=args.start,
+                              takeoff_vx=None if tvx is None else tuple(tvx))  # fmt: skip
     except StudyError as err:
         exit_on_study_error(err, parser.prog)
     best = summary["best_scale"]

@@ -62,13 +62,14 @@ def static_torques(plants, x):
     return sol[:nu], sol[nu:]
 
 
-def static_program(plants, x, u, f, N=5, T=0.1):
-    """The support program of a static hold at x, its guess the equilibrium (u, f)."""
+def static_program(plants, x, u, f, N=5, T=0.1, **goal):
+    """The support program of a static hold at x, its guess the equilibrium (u, f); ``goal``
+    more SupportGoal fields."""
     nq, nv = plants.nq, plants.plant.num_velocities()
     guess = Guess(np.linspace(0.0, T, N), np.tile(x[:nq], (N, 1)), np.zeros((N, nv)),
                   np.zeros((N, nv)), np.tile(u, (N, 1)))  # fmt: skip
     goal = SupportGoal(v_cm_touchdown=(0.0, 0.0), H_touchdown=0.0, takeoff_state=x,
-                       touchdown_posture=x[:nq], force_free_takeoff=False)  # fmt: skip
+                       touchdown_posture=x[:nq], force_free_takeoff=False, **goal)  # fmt: skip
     config = SupportOcpConfig(knots=N, duration_bounds=(T, T), anatomical_ranges=False)
     return SupportOcp(plants, goal, config, guess, np.tile(f, (N, 1)))
 
@@ -156,6 +157,21 @@ def test_a_log_file_kept_holds_one_solve_so_each_history_is_its_own(plants, tmp_
     assert (tmp_path / "snopt.log").read_text().count("S N O P T") == 1  # the last solve only
 
 
+def test_a_take_off_velocity_range_replaces_the_targets_horizontal_velocity_only(plants):
+    """``takeoff_vx``: the hold (v_x = 0 at take-off) meets a range holding 0 and misses one
+    0.5-1 m/s by 0.5 m/s (rows of 1 m/s); the vertical velocity and H stay the target's."""
+    x = on_the_balls_of_the_feet(plants)
+    u, f = static_torques(plants, x)
+    row = "take-off: CoM velocity and momentum"
+    assert violations(static_program(plants, x, u, f, takeoff_vx=(-0.1, 0.1)))[row] < 1e-9
+    far = static_program(plants, x, u, f, takeoff_vx=(0.5, 1.0))
+    assert violations(far)[row] == pytest.approx(0.5, abs=1e-9)
+    (end,) = [b for b in far.prog.GetAllConstraints() if b.evaluator().get_description() == row]
+    lo, hi = end.evaluator().lower_bound(), end.evaluator().upper_bound()
+    assert (lo[0], hi[0]) == (0.5, 1.0)
+    assert lo[1:] == pytest.approx([-0.02, -0.05]) and hi[1:] == pytest.approx([0.02, 0.05])
+
+
 def test_the_touchdown_the_goal_asks_for_is_a_constraint(plants):
     x = on_the_balls_of_the_feet(plants)
     guess = Guess(np.linspace(0.0, 0.1, 3), np.tile(x[: plants.nq], (3, 1)),
@@ -235,6 +251,7 @@ def test_the_script_refuses_bad_input_in_one_line(tmp_path, capsys):
         (["--knots", "21", "--fine-knots", "13"], "--fine-knots must rise above --knots (21)"),
         (["--fine-knots", "41", "21"], "--fine-knots must rise above --knots (13)"),
         (["--start", str(tmp_path / "none.npz")], "no such file; give a support_ocp.npz"),
+        (["--takeoff-vx", "-1", "-3"], "--takeoff-vx LO HI: finite, LO <= HI"),
     ):
         with pytest.raises(SystemExit) as exit_info:
             main([*argv, "--out", str(tmp_path / "out")])

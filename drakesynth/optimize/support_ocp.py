@@ -21,7 +21,9 @@ collocation midpoint:
 Goal: the touchdown CoM velocity and central angular momentum H (backward +) as given, the
 touchdown posture free within the joint ranges (or the hinges at ``touchdown_posture``) and
 its hinge rates within ``touchdown_rate_limit``; at take-off the CoM velocity and H within
-tolerances of a target take-off state (the one the flight needs), the hinge rates within
+tolerances of a target take-off state (the one the flight needs; with ``takeoff_vx`` its v_x
+anywhere in a range: no horizontal force acts in flight, so the rotation, the posture and the
+landing do not depend on it, the landing point moves), the hinge rates within
 ``takeoff_rate_limit`` (the flight must stop them inside the ranges), with ``match_posture``
 the target's hinge angles, rates and base pitch too, and, with ``H_falls``, the momentum at
 take-off no larger than at touchdown (the paper's Fig. 7). The contact point is at rest at the
@@ -79,9 +81,8 @@ TRACK_RAD = 0.1  # rad, the unit of the tracking cost
 
 @dataclass
 class SupportGoal:
-    """Touchdown and take-off of the push-off (module doc). ``takeoff_state``: the welded
-    plant's state (nq + nv) the flight starts from; None leaves the take-off free but for
-    ``H_falls`` and the vanishing force."""
+    """Touchdown and take-off (module doc). ``takeoff_state``: the welded plant's state the
+    flight starts from (nq + nv); None: free but for ``H_falls`` and the vanishing force."""
 
     v_cm_touchdown: tuple = (-3.81, -0.5)  # m/s, (x, z)
     H_touchdown: float = 49.4  # kg m^2/s, backward +
@@ -94,6 +95,7 @@ class SupportGoal:
     match_posture: bool = False  # also the take-off state's hinge angles, rates, base pitch
     takeoff_rate_limit: float | None = 10.0  # rad/s, every hinge at take-off (not with match)
     H_falls: bool = False
+    takeoff_vx: tuple | None = None  # m/s (lo, hi): in place of the target's v_x (module doc)
     force_free_takeoff: bool = True
     hold_force_bw: float = 0.1  # f_z at least this [body weights] before the last interval
     contact_point: str = "metatarsal_medial"
@@ -110,17 +112,14 @@ class SupportOcpConfig:
     anatomical_ranges: bool = True
     power_limit_w: float | None = None
     cost: str = "peak"  # a cost of flight_costs, or "track": nearest to the guess's hinges
-    # SNOPT: IPOPT (limited-memory Hessian) ran into 1000 iterations on 7 and 11 knots where
-    # SNOPT solved the 7-knot problem in 24 s (measured)
-    solver: str = "snopt"
+    solver: str = "snopt"  # IPOPT ran into 1000 iterations on 7 knots, SNOPT solved in 24 s
     # measured: at optimality 1e-4 a 13-knot stage, feasible at iteration 9, crept 80 more; at
     # feasibility 1e-6 a 21-knot one met its rows to 1.7e-6, then "numerical difficulties"
     tolerance: float = 1e-5
     optimality: float = 1e-2
     cost_weight: float = 1e-2
     acceleration_weight: float = 1e-3
-    # a continuation stage that solved took 11-194 major iterations on 13-41 knots, and one that
-    # did not crept on (measured); the feasible start gets TRACK_ITERATIONS (support_study)
+    # stages that solved took 11-194 major iterations (13-41 knots); the feasible start: 1000
     max_iterations: int = 300
     log_file: str | None = None
     solver_options: dict = field(default_factory=dict)
@@ -280,6 +279,8 @@ class SupportOcp(FlightOcpSolve):
             ref = cv.value(x1[:nq], x1[nq:])
             tol = np.r_[goal.v_cm_tol, goal.v_cm_tol, goal.H_tol / 10.0]
             lo_e, hi_e = np.maximum(lo_e, ref - tol), np.minimum(hi_e, ref + tol)
+        if goal.takeoff_vx is not None:
+            lo_e[0], hi_e[0] = goal.takeoff_vx
         if x1 is not None and goal.match_posture:
             pitch = plant.GetJointByName("base").position_start() + 2
             names = self.plants.tau_names

@@ -227,7 +227,7 @@ def reported_stage(stages) -> tuple[Stage | None, bool]:
 
 
 def study_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, knots=13, power_limit_w=None,
-                  max_iterations=300, match_posture=False, start=None,
+                  max_iterations=300, match_posture=False, start=None, takeoff_vx=None,
                   progress=print):  # fmt: skip
     """(plants, goal, config, guess, force guess) of the study from a touchdown (CoM velocity
     [m/s], central momentum [kg m^2/s]) to the packaged flight's take-off; the guess from
@@ -238,7 +238,7 @@ def study_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, knots=13, power_limi
 
     plants = make_flight_plants()
     goal = SupportGoal(v_cm_touchdown=(vx, vz), H_touchdown=H, takeoff_state=flight_takeoff(plants),
-                       H_falls=H_falls, match_posture=match_posture,
+                       H_falls=H_falls, match_posture=match_posture, takeoff_vx=takeoff_vx,
                        mu=platform_mu())  # fmt: skip
     config = SupportOcpConfig(knots=knots, power_limit_w=power_limit_w,
                               max_iterations=max_iterations)  # fmt: skip
