@@ -69,6 +69,13 @@ def test_a_take_off_within_the_integration_error_flies_the_programs_from_its_own
     x = x0.copy()
     x[_index("base_pitch")[0]] -= 0.3  # the base is compared
     assert matching_programs(x, 4.0, path) is None
+    x = x0.copy()
+    x[_index("base_z")[1]] += 0.3  # its vertical velocity too
+    assert matching_programs(x, 4.0, path) is None
+    x = x0.copy()
+    x[list(_index("base_x"))] += (0.5, 1.5)  # not its horizontal position and velocity
+    assert takeoff_offset(x, x0) == (0.0, 0.0)
+    assert set(matching_programs(x, 4.0, path)) == {"knee", "hip"}
     assert TAKEOFF_TOL == (0.01, 0.2)
 
 
@@ -143,3 +150,27 @@ def test_a_warm_start_flies_the_file_from_another_take_off():
     assert programs_flight(x, 0.0, 3.0, tol=(np.inf, np.inf)) is None  # another goal
     warm = programs_flight(other, 0.0, 4.0, tol=(np.inf, np.inf))
     np.testing.assert_allclose(warm.samples_x[0], other)
+
+
+def test_a_take_off_moving_faster_horizontally_flies_the_same_motion_carried_along():
+    """Galilean invariance of the flight (why takeoff_offset ignores the horizontal position
+    and velocity): the packaged programs flown from their take-off and from one 1.5 m/s faster
+    backward, 0.4 m further, land at the same instant with the same rotations, torques and
+    hinge motion; the base's x differs by 0.4 + 1.5 t."""
+    from drakesynth.studies.flight_programs import programs_flight
+
+    _, x, info = read_programs(SHOWCASE_FILE)
+    ix, ivx = _index("base_x")
+    moved = x.copy()
+    moved[[ix, ivx]] += (0.4, -1.5)
+    a, b = (programs_flight(s, 0.0, info["rotations"]) for s in (x, moved))
+    assert b.landing_time == pytest.approx(a.landing_time, abs=1e-9)
+    assert b.rotations == pytest.approx(a.rotations, abs=1e-9)
+    n = min(len(a.samples_t), len(b.samples_t))
+    np.testing.assert_allclose(b.samples_t[:n], a.samples_t[:n], atol=1e-12)
+    assert np.abs(b.samples_tau[:n] - a.samples_tau[:n]).max() < 1e-6 * np.abs(a.samples_tau).max()
+    shift = b.samples_x[:n] - a.samples_x[:n]
+    np.testing.assert_allclose(shift[:, ix], 0.4 - 1.5 * a.samples_t[:n], atol=1e-7)
+    np.testing.assert_allclose(shift[:, ivx], -1.5, atol=1e-7)
+    others = np.delete(shift, [ix, ivx], axis=1)
+    assert np.abs(others).max() < 1e-7

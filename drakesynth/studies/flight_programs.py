@@ -165,7 +165,9 @@ TAKEOFF_TOL = (0.01, 0.2)
 
 def takeoff_offset(takeoff_state, file_state) -> tuple[float, float]:
     """The largest (position, velocity) difference between two 16-DoF take-off states on the
-    base and the muscular hinges."""
+    base's height and pitch and the muscular hinges. The horizontal position and velocity are
+    not compared: no horizontal force acts in flight, so a take-off that differs only in them
+    flies the same motion, carried along (tested)."""
     iq, iv, _ = _compared_indices()
     d = np.abs(np.asarray(takeoff_state, float) - np.asarray(file_state, float))
     return float(d[iq].max()), float(d[iv].max())
@@ -215,8 +217,8 @@ def started_from(program: HermiteProgram, x0: float, xd0: float) -> HermiteProgr
 
 @functools.cache
 def _compared_indices() -> tuple[np.ndarray, np.ndarray, dict]:
-    """State indices (16-DoF, [q; v]) of the base and the muscular hinges: positions,
-    velocities, and hinge name -> (position, velocity) index."""
+    """State indices (16-DoF, [q; v]) of the base's z and pitch and the muscular hinges:
+    positions, velocities, and hinge name -> (position, velocity) index."""
     from drakesynth.model.plant import (
         MUSCLE_JOINTS,
         base_velocity_indices,
@@ -228,11 +230,11 @@ def _compared_indices() -> tuple[np.ndarray, np.ndarray, dict]:
     setup = make_plant(platform=False)
     plant, human = setup.plant, setup.human
     nq = plant.num_positions()
-    base_q = plant.GetJointByName("base", human).position_start() + np.arange(3)
+    base_q = plant.GetJointByName("base", human).position_start() + np.array([1, 2])  # z, pitch
     iq = np.concatenate([base_q, hinge_position_indices(plant, human, MUSCLE_JOINTS)])
-    iv = nq + np.concatenate([base_velocity_indices(plant, human),
+    iv = nq + np.concatenate([base_velocity_indices(plant, human)[1:],
                               hinge_velocity_indices(plant, human, MUSCLE_JOINTS)])  # fmt: skip
-    return iq, iv, dict(zip(MUSCLE_JOINTS, zip(iq[3:], iv[3:], strict=True), strict=True))
+    return iq, iv, dict(zip(MUSCLE_JOINTS, zip(iq[2:], iv[2:], strict=True), strict=True))
 
 
 def _hinge_state(x, name) -> tuple[float, float]:
