@@ -34,8 +34,8 @@ from drakesynth.optimize.support_study import (  # noqa: E402
     finite,
     optimise_support,
     reported_stage,
-    stage_json,
     study_problem,
+    study_summary,
 )
 
 
@@ -47,27 +47,11 @@ def run(out=None, scales=DEFAULT_SCALES, check=True, progress=print, command=Non
     plants, goal, config, guess, lam = study_problem(progress=progress, **problem)
     stages = optimise_support(plants, goal, config, guess, lam, scales, check, progress,
                               fine_knots=fine_knots)  # fmt: skip
-    best, confirmed = reported_stage(stages)
-    summary = {
-        "touchdown": {
-            "v_cm": list(goal.v_cm_touchdown),
-            "H": goal.H_touchdown,
-            "H_falls": goal.H_falls,
-        },  # fmt: skip
-        "takeoff_vx": None if goal.takeoff_vx is None else list(goal.takeoff_vx),
-        "match_posture": goal.match_posture,
-        "knots": config.knots,
-        "fine_knots": list(fine_knots),
-        "best_knots": None if best is None else best.knots,
-        "power_limit_w": config.power_limit_w,
-        "best_scale": None if best is None else best.scale,
-        "best_confirmed_by_synthesis": confirmed,
-        "stages": [stage_json(s) for s in stages],
-        "command": command,
-    }
+    summary = study_summary(goal, config, stages, fine_knots, command)
     if not finite(summary):
         raise StudyError("the study produced a non-finite number; nothing was written")
     if out is not None:
+        best, _ = reported_stage(stages)
         write_support_study(out, plants, summary, best, progress=progress)
     return stages, summary
 
@@ -84,6 +68,8 @@ def main(argv=None):
     parser.add_argument("--takeoff-vx", type=float, nargs=2, default=None, metavar=("LO", "HI"),
                         help="take-off CoM v_x within [LO, HI] m/s instead of the flight's "
                              "(its rotation does not depend on v_x)")  # fmt: skip
+    parser.add_argument("--contact-time", type=float, nargs=2, default=[0.12, 0.35],
+                        metavar=("LO", "HI"), help="bounds on the contact time [s]")  # fmt: skip
     parser.add_argument("--knots", type=int, default=13, help="the continuation's grid")
     parser.add_argument("--fine-knots", type=int, nargs="*", default=[21, 41], metavar="N",
                         help="finer grids in turn, the best stage solved again on each "
@@ -114,6 +100,9 @@ def main(argv=None):
     tvx = args.takeoff_vx
     if tvx is not None and not (all(map(math.isfinite, tvx)) and tvx[0] <= tvx[1]):
         parser.error(f"--takeoff-vx LO HI: finite, LO <= HI (m/s), got {tvx}")
+    lo, hi = args.contact_time
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
+        parser.error(f"--contact-time LO HI: 0 < LO <= HI seconds, got {args.contact_time}")
     if args.knots < 5:
         parser.error(f"--knots must be at least 5, got {args.knots}")
     grids = [args.knots, *args.fine_knots]
@@ -140,7 +129,8 @@ def main(argv=None):
                               power_limit_w=args.power_limit,
                               max_iterations=args.max_iterations,
                               match_posture=args.match_posture, start=args.start,
-                              takeoff_vx=None if tvx is None else tuple(tvx))  # fmt: skip
+                              takeoff_vx=None if tvx is None else tuple(tvx),
+                              contact_time=(lo, hi))  # fmt: skip
     except StudyError as err:
         exit_on_study_error(err, parser.prog)
     best = summary["best_scale"]

@@ -252,6 +252,8 @@ def test_the_script_refuses_bad_input_in_one_line(tmp_path, capsys):
         (["--fine-knots", "41", "21"], "--fine-knots must rise above --knots (13)"),
         (["--start", str(tmp_path / "none.npz")], "no such file; give a support_ocp.npz"),
         (["--takeoff-vx", "-1", "-3"], "--takeoff-vx LO HI: finite, LO <= HI"),
+        (["--contact-time", "0.2", "0.1"], "--contact-time LO HI: 0 < LO <= HI seconds"),
+        (["--contact-time", "0", "0.1"], "--contact-time LO HI: 0 < LO <= HI seconds"),
     ):
         with pytest.raises(SystemExit) as exit_info:
             main([*argv, "--out", str(tmp_path / "out")])

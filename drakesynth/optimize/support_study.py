@@ -228,7 +228,7 @@ def reported_stage(stages) -> tuple[Stage | None, bool]:
 
 def study_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, knots=13, power_limit_w=None,
                   max_iterations=300, match_posture=False, start=None, takeoff_vx=None,
-                  progress=print):  # fmt: skip
+                  contact_time=(0.12, 0.35), progress=print):  # fmt: skip
     """(plants, goal, config, guess, force guess) of the study from a touchdown (CoM velocity
     [m/s], central momentum [kg m^2/s]) to the packaged flight's take-off; the guess from
     ``start`` (a support_ocp.npz) if given, else the packaged push-off synthesised from the
@@ -241,10 +241,34 @@ def study_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, knots=13, power_limi
                        H_falls=H_falls, match_posture=match_posture, takeoff_vx=takeoff_vx,
                        mu=platform_mu())  # fmt: skip
     config = SupportOcpConfig(knots=knots, power_limit_w=power_limit_w,
-                              max_iterations=max_iterations)  # fmt: skip
+                              max_iterations=max_iterations,
+                              duration_bounds=tuple(contact_time))  # fmt: skip
     if start is not None:
         return plants, goal, config, *read_start(start, plants)
     return plants, goal, config, *touchdown_guess(plants, (vx, vz), H, progress=progress)
+
+
+def study_summary(goal, config, stages, fine_knots=(), command=None) -> dict:
+    """The study's summary JSON: its goal and grids, the reported stage, every stage."""
+    best, confirmed = reported_stage(stages)
+    return {
+        "touchdown": {
+            "v_cm": list(goal.v_cm_touchdown),
+            "H": goal.H_touchdown,
+            "H_falls": goal.H_falls,
+        },  # fmt: skip
+        "takeoff_vx": None if goal.takeoff_vx is None else list(goal.takeoff_vx),
+        "contact_time_bounds_s": list(config.duration_bounds),
+        "match_posture": goal.match_posture,
+        "knots": config.knots,
+        "fine_knots": list(fine_knots),
+        "best_knots": None if best is None else best.knots,
+        "power_limit_w": config.power_limit_w,
+        "best_scale": None if best is None else best.scale,
+        "best_confirmed_by_synthesis": confirmed,
+        "stages": [stage_json(s) for s in stages],
+        "command": command,
+    }
 
 
 def stage_json(stage: Stage) -> dict:
