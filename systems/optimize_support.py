@@ -65,6 +65,8 @@ def main(argv=None):
                         help="touchdown central momentum, backward + [kg m^2/s]")  # fmt: skip
     parser.add_argument("--H-falls", action="store_true",
                         help="the momentum at take-off no larger than at touchdown")  # fmt: skip
+    parser.add_argument("--H-never-rises", action="store_true",
+                        help="no knot's momentum above the one before")  # fmt: skip
     parser.add_argument("--takeoff-vx", type=float, nargs=2, default=None, metavar=("LO", "HI"),
                         help="take-off CoM v_x within [LO, HI] m/s instead of the flight's "
                              "(its rotation does not depend on v_x)")  # fmt: skip
@@ -125,7 +127,8 @@ def main(argv=None):
     try:
         stages, summary = run(args.out, scales, not args.no_check, command=command,
                               fine_knots=args.fine_knots, vx=args.vx,
-                              vz=args.vz, H=args.H, H_falls=args.H_falls, knots=args.knots,
+                              vz=args.vz, H=args.H, H_falls=args.H_falls,
+                              H_never_rises=args.H_never_rises, knots=args.knots,
                               power_limit_w=args.power_limit,
                               max_iterations=args.max_iterations,
                               match_posture=args.match_posture, start=args.start,

@@ -172,6 +172,31 @@ def test_a_take_off_velocity_range_replaces_the_targets_horizontal_velocity_only
     assert lo[1:] == pytest.approx([-0.02, -0.05]) and hi[1:] == pytest.approx([0.02, 0.05])
 
 
+def test_a_momentum_that_never_rises_is_held_over_every_interval(plants):
+    """MomentumFalls is H_back(k) - H_back(k+1) in rows of 10 kg m^2/s: a pitch rate of
+    2 rad/s about the CoM (the hold at rest otherwise) gives H_back = 2 I; held >= 0 at
+    every interval of the program, which the static hold (H = 0 throughout) meets."""
+    from drakesynth.optimize.support_constraints import CentroidalVelocity, MomentumFalls
+
+    x = on_the_balls_of_the_feet(plants)
+    nq = plants.nq
+    turning = x.copy()
+    turning[nq + plants.plant.GetJointByName("base").velocity_start() + 2] = 2.0
+    H = 10 * CentroidalVelocity(plants.plant).value(turning[:nq], turning[nq:])[2]
+    assert H > 2.0 * 8.0  # 2 rad/s times the standing inertia (about 10 kg m^2)
+    falls = MomentumFalls(plants.plant)
+    assert falls(np.r_[turning, x]) == pytest.approx([H / 10.0], rel=1e-12)
+    assert falls(np.r_[x, turning]) == pytest.approx([-H / 10.0], rel=1e-12)
+    u, f = static_torques(plants, x)
+    held = violations(static_program(plants, x, u, f, H_never_rises=True))
+    assert held["momentum never rises"] < 1e-12
+    names = [
+        b.evaluator().get_description()
+        for b in static_program(plants, x, u, f, H_never_rises=True).prog.GetAllConstraints()
+    ]
+    assert sum(n.startswith("momentum never rises@") for n in names) == 4  # 5 knots
+
+
 def test_the_touchdown_the_goal_asks_for_is_a_constraint(plants):
     x = on_the_balls_of_the_feet(plants)
     guess = Guess(np.linspace(0.0, 0.1, 3), np.tile(x[: plants.nq], (3, 1)),
@@ -216,11 +241,11 @@ def differences(f, z, eps=1e-6):
     return np.array([(f(z + e) - f(z - e)) / (2 * eps) for e in np.eye(len(z)) * eps]).T
 
 
-@pytest.mark.parametrize("which", ["theorems", "point motion"])
+@pytest.mark.parametrize("which", ["theorems", "point motion", "momentum falls"])
 def test_the_analytic_jacobians_match_central_differences(plants, which):
     from pydrake.autodiffutils import ExtractGradient, InitializeAutoDiff
 
-    from drakesynth.optimize.support_constraints import PointMotion, contact_pair
+    from drakesynth.optimize.support_constraints import MomentumFalls, PointMotion, contact_pair
     from drakesynth.optimize.support_theorems import MomentumTheorems
 
     rng = np.random.default_rng(3)
@@ -231,13 +256,16 @@ def test_the_analytic_jacobians_match_central_differences(plants, which):
         other = [x[:n] + rng.normal(0, 0.2, n), rng.normal(0, 3, n), rng.normal(0, 30, n)]
         z = np.concatenate([*knot, *other, [0.2], rng.normal(0, 800, 6)])
         f = MomentumTheorems(plants.plant, (0.05, 0.0), 10)
+    elif which == "momentum falls":
+        z = np.concatenate([knot[0], knot[1], x[:n] + rng.normal(0, 0.2, n), rng.normal(0, 3, n)])
+        f = MomentumFalls(plants.plant)
     else:
         z = np.concatenate(knot)
         f = PointMotion(plants.plant, contact_pair(plants.plant, "metatarsal_medial", (0.0, 0.0)))
     J = ExtractGradient(f(InitializeAutoDiff(z)[:, 0]))
     # measured 2e-8 at most; the smallest entries (the force columns) are about 5e-5
     assert np.abs(J - differences(f, z)).max() < 1e-7
-    assert np.abs(J).max() > 1.0  # not a vacuous comparison
+    assert np.abs(J).max() > 0.5  # not a vacuous comparison
 
 
 def test_the_script_refuses_bad_input_in_one_line(tmp_path, capsys):

@@ -31,6 +31,32 @@ class CentroidalVelocity:
         return with_gradient(z, c[2:5] * self.SCALE, J[2:5] * self.SCALE[:, None])
 
 
+class MomentumFalls:
+    """Constraint function on [q_k, v_k, q_k+1, v_k+1]: H_back(k) - H_back(k+1) in rows of
+    10 kg m^2/s; held >= 0 over every interval, the central momentum never rises in contact
+    (the paper's Fig. 7 shows it falling throughout the support, not only between its ends)."""
+
+    def __init__(self, plant):
+        self.cv = CentroidalVelocity(plant)
+        self.n = plant.num_positions() + plant.num_velocities()
+
+    def __call__(self, z):
+        zv, n = float_values(z), self.n
+        cv, nq = self.cv, self.cv.nq
+        (c0, J0), (c1, J1) = (centroidal_jacobian(cv.plant, cv.ctx, x[:nq], x[nq:])
+                              for x in (zv[:n], zv[n:]))  # fmt: skip
+        value = (c0[4] - c1[4]) * cv.SCALE[2:]
+        return with_gradient(z, value, np.hstack([J0[4:5], -J1[4:5]]) * cv.SCALE[2])
+
+
+def add_momentum_falls(prog, plant, q, v) -> None:
+    """MomentumFalls >= 0 over every interval of the knots ``q``, ``v`` (N x nq, N x nv)."""
+    falls = MomentumFalls(plant)
+    for k in range(len(q) - 1):
+        x = np.concatenate([q[k], v[k], q[k + 1], v[k + 1]])
+        prog.AddConstraint(falls, [0.0], [np.inf], x, f"momentum never rises@{k}")
+
+
 class PointMotion:
     """Constraint function on [q, v, a]: the contact point's world (x, z) velocity G(q) v and
     acceleration G(q) a + Gdot v [m/s, m/s^2] (the pin's derivatives, held zero at every knot

@@ -26,7 +26,8 @@ anywhere in a range: no horizontal force acts in flight, so the rotation, the po
 landing do not depend on it, the landing point moves), the hinge rates within
 ``takeoff_rate_limit`` (the flight must stop them inside the ranges), with ``match_posture``
 the target's hinge angles, rates and base pitch too, and, with ``H_falls``, the momentum at
-take-off no larger than at touchdown (the paper's Fig. 7). The contact point is at rest at the
+take-off no larger than at touchdown (the paper's Fig. 7; ``H_never_rises``: no larger at
+any knot than at the one before). The contact point is at rest at the
 take-off, as on a rigid floor: a take-off state synthesised on the sprung platform (the foot
 rising with the panel, the toe at 4.6 m/s in the showcase's) cannot be matched whole. Cost:
 the peak torque ratio (drakesynth.optimize.flight_costs "peak"), or "track" (the motion nearest
@@ -69,38 +70,16 @@ from drakesynth.optimize.support_constraints import (
     CentroidalVelocity,
     InKilonewtons,
     PointMotion,
+    add_momentum_falls,
     contact_pair,
     contact_position,
 )
+from drakesynth.optimize.support_goal import SupportGoal
 from drakesynth.optimize.support_guess import set_initial_guess
 from drakesynth.optimize.support_theorems import MomentumTheorems
 
 TAU_SCALE, V_SCALE = 10.0, 1.0  # N m and rad/s per scaled dynamics and kinematic row
 TRACK_RAD = 0.1  # rad, the unit of the tracking cost
-
-
-@dataclass
-class SupportGoal:
-    """Touchdown and take-off (module doc). ``takeoff_state``: the welded plant's state the
-    flight starts from (nq + nv); None: free but for ``H_falls`` and the vanishing force."""
-
-    v_cm_touchdown: tuple = (-3.81, -0.5)  # m/s, (x, z)
-    H_touchdown: float = 49.4  # kg m^2/s, backward +
-    takeoff_state: np.ndarray | None = None
-    touchdown_posture: np.ndarray | None = None  # welded q (nq,): the hinges fixed there
-    v_cm_tol: float = 0.02  # m/s
-    H_tol: float = 0.5  # kg m^2/s
-    angle_tol: float = 0.05  # rad, hinges and base pitch
-    rate_tol: float = 1.0  # rad/s, hinges
-    match_posture: bool = False  # also the take-off state's hinge angles, rates, base pitch
-    takeoff_rate_limit: float | None = 10.0  # rad/s, every hinge at take-off (not with match)
-    H_falls: bool = False
-    takeoff_vx: tuple | None = None  # m/s (lo, hi): in place of the target's v_x (module doc)
-    force_free_takeoff: bool = True
-    hold_force_bw: float = 0.1  # f_z at least this [body weights] before the last interval
-    contact_point: str = "metatarsal_medial"
-    platform_height: float = 0.0  # m
-    mu: float = 1.0  # friction; the study reads the platform model's (support_study.platform_mu)
 
 
 @dataclass
@@ -271,6 +250,8 @@ class SupportOcp(FlightOcpSolve):
         lo_e, hi_e = np.full(3, -np.inf), np.full(3, np.inf)
         if goal.H_falls:
             hi_e[2] = goal.H_touchdown / 10.0
+        if goal.H_never_rises:
+            add_momentum_falls(prog, plant, self.q, self.v)
         if goal.takeoff_rate_limit is not None and not goal.match_posture:
             w = goal.takeoff_rate_limit
             rates = prog.AddBoundingBoxConstraint(-w, w, self.v[-1, act])
