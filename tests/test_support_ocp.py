@@ -232,9 +232,10 @@ def test_a_momentum_that_cannot_fall_is_refused_in_one_line(plants):
     assert H_back > 60.0  # a take-off above the touchdown's 49.4
     guess = Guess(np.linspace(0.0, 0.1, 3), np.tile(x[: plants.nq], (3, 1)),
                   *(np.zeros((3, n)) for n in (12, 12, 9)))  # fmt: skip
-    goal = SupportGoal(H_touchdown=49.4, takeoff_state=moving, H_falls=True)
-    with pytest.raises(StudyError, match="give a touchdown momentum above the take-off's"):
-        SupportOcp(plants, goal, SupportOcpConfig(knots=3), guess, np.zeros((3, 2)))
+    for falls in (dict(H_falls=True), dict(H_never_rises=True)):
+        goal = SupportGoal(H_touchdown=49.4, takeoff_state=moving, **falls)
+        with pytest.raises(StudyError, match="give a touchdown momentum above the take-off's"):
+            SupportOcp(plants, goal, SupportOcpConfig(knots=3), guess, np.zeros((3, 2)))
 
 
 def differences(f, z, eps=1e-6):

@@ -248,7 +248,7 @@ class SupportOcp(FlightOcpSolve):
         )
         end = np.concatenate([self.q[-1], self.v[-1]])
         lo_e, hi_e = np.full(3, -np.inf), np.full(3, np.inf)
-        if goal.H_falls:
+        if goal.H_falls or goal.H_never_rises:
             hi_e[2] = goal.H_touchdown / 10.0
         if goal.H_never_rises:
             add_momentum_falls(prog, plant, self.q, self.v)
@@ -275,7 +275,8 @@ class SupportOcp(FlightOcpSolve):
         if np.any(lo_e > hi_e):
             raise StudyError(
                 f"the take-off needs H = {10 * lo_e[2]:.1f}-{10 * hi_e[2]:.1f} kg m^2/s at most "
-                f"{10 * hi_e[2]:.1f} (H_falls: no more than at touchdown): give a touchdown "
-                "momentum above the take-off's (--H) or drop --H-falls"
+                f"{10 * hi_e[2]:.1f} (H_falls, H_never_rises: no more than at touchdown): give "
+                "a touchdown momentum above the take-off's (--H) or drop --H-falls and "
+                "--H-never-rises"
             )
         prog.AddConstraint(cv, lo_e, hi_e, end, "take-off: CoM velocity and momentum")
