@@ -67,6 +67,8 @@ def main(argv=None):
                         help="the momentum at take-off no larger than at touchdown")  # fmt: skip
     parser.add_argument("--H-never-rises", action="store_true",
                         help="no knot's momentum above the one before")  # fmt: skip
+    parser.add_argument("--H-rise-tol", type=float, default=0.0, metavar="KG_M2_S",
+                        help="with --H-never-rises: the rise one interval may have")  # fmt: skip
     parser.add_argument("--takeoff-vx", type=float, nargs=2, default=None, metavar=("LO", "HI"),
                         help="take-off CoM v_x within [LO, HI] m/s instead of the flight's "
                              "(its rotation does not depend on v_x)")  # fmt: skip
@@ -78,11 +80,8 @@ def main(argv=None):
                              "(none: the option alone)")  # fmt: skip
     parser.add_argument("--continuation", type=float, nargs="+", default=list(DEFAULT_SCALES),
                         metavar="SCALE", help="torque scales, largest first")  # fmt: skip
-    parser.add_argument(
-        "--match-posture",
-        action="store_true",
-        help="take off in the flight's take-off posture and rates too",
-    )
+    parser.add_argument("--match-posture", action="store_true",
+                        help="take off in the flight's take-off posture and rates too")  # fmt: skip
     parser.add_argument("--start", type=Path, default=None, metavar="NPZ",
                         help="start from a support_ocp.npz written before (e.g. of a nearer "
                              "touchdown) instead of the synthesised push-off")  # fmt: skip
@@ -105,6 +104,8 @@ def main(argv=None):
     lo, hi = args.contact_time
     if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
         parser.error(f"--contact-time LO HI: 0 < LO <= HI seconds, got {args.contact_time}")
+    if not (math.isfinite(args.H_rise_tol) and args.H_rise_tol >= 0.0):
+        parser.error(f"--H-rise-tol must be >= 0 kg m^2/s, got {args.H_rise_tol}")
     if args.knots < 5:
         parser.error(f"--knots must be at least 5, got {args.knots}")
     grids = [args.knots, *args.fine_knots]
@@ -129,6 +130,7 @@ def main(argv=None):
                               fine_knots=args.fine_knots, vx=args.vx,
                               vz=args.vz, H=args.H, H_falls=args.H_falls,
                               H_never_rises=args.H_never_rises, knots=args.knots,
+                              H_rise_tol=args.H_rise_tol,
                               power_limit_w=args.power_limit,
                               max_iterations=args.max_iterations,
                               match_posture=args.match_posture, start=args.start,

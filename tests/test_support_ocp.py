@@ -195,6 +195,15 @@ def test_a_momentum_that_never_rises_is_held_over_every_interval(plants):
         for b in static_program(plants, x, u, f, H_never_rises=True).prog.GetAllConstraints()
     ]
     assert sum(n.startswith("momentum never rises@") for n in names) == 4  # 5 knots
+    # the rows' lower bound: 0, or -H_rise_tol to tolerate a rise over each interval
+    ramp = static_program(plants, x, u, f, H_never_rises=True)
+    rows = [b for b in ramp.prog.GetAllConstraints()
+            if b.evaluator().get_description() == "momentum never rises@0"]  # fmt: skip
+    assert rows[0].evaluator().lower_bound() == pytest.approx([0.0])
+    loose = static_program(plants, x, u, f, H_never_rises=True, H_rise_tol=5.0)
+    rows = [b for b in loose.prog.GetAllConstraints()
+            if b.evaluator().get_description() == "momentum never rises@0"]  # fmt: skip
+    assert rows[0].evaluator().lower_bound() == pytest.approx([-0.5])  # rows of 10 kg m^2/s
 
 
 def test_the_touchdown_the_goal_asks_for_is_a_constraint(plants):
@@ -283,6 +292,7 @@ def test_the_script_refuses_bad_input_in_one_line(tmp_path, capsys):
         (["--takeoff-vx", "-1", "-3"], "--takeoff-vx LO HI: finite, LO <= HI"),
         (["--contact-time", "0.2", "0.1"], "--contact-time LO HI: 0 < LO <= HI seconds"),
         (["--contact-time", "0", "0.1"], "--contact-time LO HI: 0 < LO <= HI seconds"),
+        (["--H-rise-tol", "-1"], "--H-rise-tol must be >= 0"),
     ):
         with pytest.raises(SystemExit) as exit_info:
             main([*argv, "--out", str(tmp_path / "out")])

@@ -49,12 +49,13 @@ class MomentumFalls:
         return with_gradient(z, value, np.hstack([J0[4:5], -J1[4:5]]) * cv.SCALE[2])
 
 
-def add_momentum_falls(prog, plant, q, v) -> None:
-    """MomentumFalls >= 0 over every interval of the knots ``q``, ``v`` (N x nq, N x nv)."""
+def add_momentum_falls(prog, plant, q, v, rise_tol=0.0) -> None:
+    """MomentumFalls >= -rise_tol [kg m^2/s] over every interval of the knots ``q``, ``v``
+    (N x nq, N x nv)."""
     falls = MomentumFalls(plant)
     for k in range(len(q) - 1):
         x = np.concatenate([q[k], v[k], q[k + 1], v[k + 1]])
-        prog.AddConstraint(falls, [0.0], [np.inf], x, f"momentum never rises@{k}")
+        prog.AddConstraint(falls, [-rise_tol / 10.0], [np.inf], x, f"momentum never rises@{k}")
 
 
 class PointMotion:

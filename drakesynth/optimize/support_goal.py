@@ -26,6 +26,7 @@ class SupportGoal:
     takeoff_rate_limit: float | None = 10.0  # rad/s, every hinge at take-off (not with match)
     H_falls: bool = False  # H at take-off at most H at touchdown; H_never_rises: at every knot
     H_never_rises: bool = False
+    H_rise_tol: float = 0.0  # kg m^2/s: with H_never_rises, the rise one interval may have
     takeoff_vx: tuple | None = None  # m/s (lo, hi): in place of the target's v_x (module doc)
     force_free_takeoff: bool = True
     hold_force_bw: float = 0.1  # f_z at least this [body weights] before the last interval

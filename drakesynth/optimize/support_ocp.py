@@ -251,7 +251,7 @@ class SupportOcp(FlightOcpSolve):
         if goal.H_falls or goal.H_never_rises:
             hi_e[2] = goal.H_touchdown / 10.0
         if goal.H_never_rises:
-            add_momentum_falls(prog, plant, self.q, self.v)
+            add_momentum_falls(prog, plant, self.q, self.v, goal.H_rise_tol)
         if goal.takeoff_rate_limit is not None and not goal.match_posture:
             w = goal.takeoff_rate_limit
             rates = prog.AddBoundingBoxConstraint(-w, w, self.v[-1, act])

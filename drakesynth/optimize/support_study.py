@@ -228,7 +228,8 @@ def reported_stage(stages) -> tuple[Stage | None, bool]:
 
 def study_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, H_never_rises=False, knots=13,
                   power_limit_w=None, max_iterations=300, match_posture=False, start=None,
-                  takeoff_vx=None, contact_time=(0.12, 0.35), progress=print):  # fmt: skip
+                  takeoff_vx=None, contact_time=(0.12, 0.35), H_rise_tol=0.0,
+                  progress=print):  # fmt: skip
     """(plants, goal, config, guess, force guess) of the study from a touchdown (CoM velocity
     [m/s], central momentum [kg m^2/s]) to the packaged flight's take-off; the guess from
     ``start`` (a support_ocp.npz) if given, else the packaged push-off synthesised from the
@@ -238,7 +239,7 @@ def study_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, H_never_rises=False,
 
     plants = make_flight_plants()
     goal = SupportGoal(v_cm_touchdown=(vx, vz), H_touchdown=H, takeoff_state=flight_takeoff(plants),
-                       H_falls=H_falls, H_never_rises=H_never_rises,
+                       H_falls=H_falls, H_never_rises=H_never_rises, H_rise_tol=H_rise_tol,
                        match_posture=match_posture, takeoff_vx=takeoff_vx,
                        mu=platform_mu())  # fmt: skip
     config = SupportOcpConfig(knots=knots, power_limit_w=power_limit_w,
@@ -258,6 +259,7 @@ def study_summary(goal, config, stages, fine_knots=(), command=None) -> dict:
             "H": goal.H_touchdown,
             "H_falls": goal.H_falls,
             "H_never_rises": goal.H_never_rises,
+            "H_rise_tol": goal.H_rise_tol,
         },  # fmt: skip
         "takeoff_vx": None if goal.takeoff_vx is None else list(goal.takeoff_vx),
         "contact_time_bounds_s": list(config.duration_bounds),
