@@ -29,6 +29,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 from drakesynth.errors import StudyError, check_out_dir, exit_on_study_error  # noqa: E402
+from drakesynth.optimize.support_ocp import SupportOcpConfig  # noqa: E402
 from drakesynth.optimize.support_study import (  # noqa: E402
     DEFAULT_SCALES,
     finite,
@@ -72,7 +73,8 @@ def main(argv=None):
     parser.add_argument("--takeoff-vx", type=float, nargs=2, default=None, metavar=("LO", "HI"),
                         help="take-off CoM v_x within [LO, HI] m/s instead of the flight's "
                              "(its rotation does not depend on v_x)")  # fmt: skip
-    parser.add_argument("--contact-time", type=float, nargs=2, default=[0.12, 0.35],
+    parser.add_argument("--contact-time", type=float, nargs=2,
+                        default=list(SupportOcpConfig.duration_bounds),
                         metavar=("LO", "HI"), help="bounds on the contact time [s]")  # fmt: skip
     parser.add_argument("--knots", type=int, default=13, help="the continuation's grid")
     parser.add_argument("--fine-knots", type=int, nargs="*", default=[21, 41], metavar="N",
@@ -86,12 +88,8 @@ def main(argv=None):
                         help="start from a support_ocp.npz written before (e.g. of a nearer "
                              "touchdown) instead of the synthesised push-off")  # fmt: skip
     parser.add_argument("--power-limit", type=float, default=None, metavar="W")
-    parser.add_argument(
-        "--max-iterations",
-        type=int,
-        default=300,
-        help="SNOPT's major iterations per stage (the feasible start: 1000)",
-    )
+    parser.add_argument("--max-iterations", type=int, default=300,
+                        help="SNOPT's major iterations a stage (start: 1000)")  # fmt: skip
     parser.add_argument("--no-check", action="store_true", help="skip the synthesis check")
     args = parser.parse_args(argv)
     check_out_dir(parser, args.out)
@@ -106,6 +104,8 @@ def main(argv=None):
         parser.error(f"--contact-time LO HI: 0 < LO <= HI seconds, got {args.contact_time}")
     if not (math.isfinite(args.H_rise_tol) and args.H_rise_tol >= 0.0):
         parser.error(f"--H-rise-tol must be >= 0 kg m^2/s, got {args.H_rise_tol}")
+    if args.H_rise_tol and not args.H_never_rises:
+        parser.error("--H-rise-tol needs --H-never-rises (the rise it tolerates)")
     if args.knots < 5:
         parser.error(f"--knots must be at least 5, got {args.knots}")
     grids = [args.knots, *args.fine_knots]

@@ -154,9 +154,9 @@ def test_a_warm_start_flies_the_file_from_another_take_off():
 
 def test_a_take_off_moving_faster_horizontally_flies_the_same_motion_carried_along():
     """Galilean invariance of the flight (why takeoff_offset ignores the horizontal position
-    and velocity): the packaged programs flown from their take-off and from one 1.5 m/s faster
-    backward, 0.4 m further, land at the same instant with the same rotations, torques and
-    hinge motion; the base's x differs by 0.4 + 1.5 t."""
+    and velocity): the packaged programs flown from their take-off and from one with v_x
+    1.5 m/s lower (faster backward) and x 0.4 m higher land at the same instant with the same
+    rotations, torques and hinge motion; the base's x differs by 0.4 - 1.5 t."""
     from drakesynth.studies.flight_programs import programs_flight
 
     _, x, info = read_programs(SHOWCASE_FILE)
@@ -166,7 +166,8 @@ def test_a_take_off_moving_faster_horizontally_flies_the_same_motion_carried_alo
     a, b = (programs_flight(s, 0.0, info["rotations"]) for s in (x, moved))
     assert b.landing_time == pytest.approx(a.landing_time, abs=1e-9)
     assert b.rotations == pytest.approx(a.rotations, abs=1e-9)
-    n = min(len(a.samples_t), len(b.samples_t))
+    assert len(b.samples_t) == len(a.samples_t)
+    n = len(a.samples_t)
     np.testing.assert_allclose(b.samples_t[:n], a.samples_t[:n], atol=1e-12)
     assert np.abs(b.samples_tau[:n] - a.samples_tau[:n]).max() < 1e-6 * np.abs(a.samples_tau).max()
     shift = b.samples_x[:n] - a.samples_x[:n]

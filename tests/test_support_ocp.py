@@ -188,22 +188,37 @@ def test_a_momentum_that_never_rises_is_held_over_every_interval(plants):
     assert falls(np.r_[turning, x]) == pytest.approx([H / 10.0], rel=1e-12)
     assert falls(np.r_[x, turning]) == pytest.approx([-H / 10.0], rel=1e-12)
     u, f = static_torques(plants, x)
-    held = violations(static_program(plants, x, u, f, H_never_rises=True))
-    assert held["momentum never rises"] < 1e-12
-    names = [
-        b.evaluator().get_description()
-        for b in static_program(plants, x, u, f, H_never_rises=True).prog.GetAllConstraints()
-    ]
-    assert sum(n.startswith("momentum never rises@") for n in names) == 4  # 5 knots
-    # the rows' lower bound: 0, or -H_rise_tol to tolerate a rise over each interval
-    ramp = static_program(plants, x, u, f, H_never_rises=True)
-    rows = [b for b in ramp.prog.GetAllConstraints()
-            if b.evaluator().get_description() == "momentum never rises@0"]  # fmt: skip
-    assert rows[0].evaluator().lower_bound() == pytest.approx([0.0])
+    held = static_program(plants, x, u, f, H_never_rises=True)
+    assert violations(held)["momentum never rises"] < 1e-12
+    # the hold turning at knot 3 only: H rises over interval 2 (violated by H) and falls over 3
+    prog = held.prog
+    prog.SetInitialGuess(held.v[3, plants.plant.GetJointByName("base").velocity_start() + 2], 2.0)
+    z = prog.GetInitialGuess(prog.decision_variables())
+    rows = {b.evaluator().get_description(): b for b in prog.GetAllConstraints()
+            if b.evaluator().get_description().startswith("momentum never rises@")}  # fmt: skip
+    assert sorted(rows) == [f"momentum never rises@{k}" for k in range(4)]  # 5 knots
+    values = [prog.EvalBinding(rows[f"momentum never rises@{k}"], z)[0] for k in range(4)]
+    assert values == pytest.approx([0.0, 0.0, -H / 10.0, H / 10.0], abs=1e-9)
+    assert rows["momentum never rises@0"].evaluator().lower_bound() == pytest.approx([0.0])
     loose = static_program(plants, x, u, f, H_never_rises=True, H_rise_tol=5.0)
     rows = [b for b in loose.prog.GetAllConstraints()
             if b.evaluator().get_description() == "momentum never rises@0"]  # fmt: skip
     assert rows[0].evaluator().lower_bound() == pytest.approx([-0.5])  # rows of 10 kg m^2/s
+
+
+def test_the_summary_states_the_goal_the_study_ran():
+    from drakesynth.optimize.support_study import study_summary
+
+    goal = SupportGoal(v_cm_touchdown=(-4.6, -0.8), H_touchdown=125.0, H_never_rises=True,
+                       H_rise_tol=5.0, takeoff_vx=(-3.5, -0.5))  # fmt: skip
+    summary = study_summary(goal, SupportOcpConfig(duration_bounds=(0.12, 0.2)), [], (41,))
+    assert summary["touchdown"] == dict(v_cm=[-4.6, -0.8], H=125.0, H_falls=False,
+                                        H_never_rises=True, H_rise_tol=5.0)  # fmt: skip
+    assert summary["takeoff_vx"] == [-3.5, -0.5]
+    assert summary["contact_time_bounds_s"] == [0.12, 0.2]
+    assert summary["best_scale"] is None and summary["fine_knots"] == [41]
+    with pytest.raises(ValueError, match="takeoff_vx: \\(lo, hi\\) with lo <= hi"):
+        SupportGoal(takeoff_vx=(-0.5, -3.5))
 
 
 def test_the_touchdown_the_goal_asks_for_is_a_constraint(plants):
@@ -275,7 +290,7 @@ def test_the_analytic_jacobians_match_central_differences(plants, which):
     J = ExtractGradient(f(InitializeAutoDiff(z)[:, 0]))
     # measured 2e-8 at most; the smallest entries (the force columns) are about 5e-5
     assert np.abs(J - differences(f, z)).max() < 1e-7
-    assert np.abs(J).max() > 0.5  # not a vacuous comparison
+    assert np.abs(J).max() > (0.5 if which == "momentum falls" else 1.0)  # not vacuous
 
 
 def test_the_script_refuses_bad_input_in_one_line(tmp_path, capsys):
@@ -293,6 +308,7 @@ def test_the_script_refuses_bad_input_in_one_line(tmp_path, capsys):
         (["--contact-time", "0.2", "0.1"], "--contact-time LO HI: 0 < LO <= HI seconds"),
         (["--contact-time", "0", "0.1"], "--contact-time LO HI: 0 < LO <= HI seconds"),
         (["--H-rise-tol", "-1"], "--H-rise-tol must be >= 0"),
+        (["--H-rise-tol", "5"], "--H-rise-tol needs --H-never-rises"),
     ):
         with pytest.raises(SystemExit) as exit_info:
             main([*argv, "--out", str(tmp_path / "out")])

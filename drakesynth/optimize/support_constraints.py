@@ -33,8 +33,9 @@ class CentroidalVelocity:
 
 class MomentumFalls:
     """Constraint function on [q_k, v_k, q_k+1, v_k+1]: H_back(k) - H_back(k+1) in rows of
-    10 kg m^2/s; held >= 0 over every interval, the central momentum never rises in contact
-    (the paper's Fig. 7 shows it falling throughout the support, not only between its ends)."""
+    10 kg m^2/s; held >= 0 over every interval, the central momentum at no knot above the one
+    before (the paper's Fig. 7 shows it falling throughout the support, not only between its
+    ends; between the knots it is not bounded)."""
 
     def __init__(self, plant):
         self.cv = CentroidalVelocity(plant)

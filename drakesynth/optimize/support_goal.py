@@ -12,7 +12,8 @@ import numpy as np
 @dataclass
 class SupportGoal:
     """Touchdown and take-off (module doc). ``takeoff_state``: the welded plant's state the
-    flight starts from (nq + nv); None: free but for ``H_falls`` and the vanishing force."""
+    flight starts from (nq + nv); None: free but for the momentum bounds, the take-off v_x
+    range, the hinge rates and the vanishing force."""
 
     v_cm_touchdown: tuple = (-3.81, -0.5)  # m/s, (x, z)
     H_touchdown: float = 49.4  # kg m^2/s, backward +
@@ -33,3 +34,9 @@ class SupportGoal:
     contact_point: str = "metatarsal_medial"
     platform_height: float = 0.0  # m
     mu: float = 1.0  # friction; the study reads the platform model's (support_study.platform_mu)
+
+    def __post_init__(self):
+        if self.takeoff_vx is not None:
+            lo, hi = self.takeoff_vx
+            if not lo <= hi:
+                raise ValueError(f"SupportGoal.takeoff_vx: (lo, hi) with lo <= hi, got {lo, hi}")

@@ -228,7 +228,7 @@ def reported_stage(stages) -> tuple[Stage | None, bool]:
 
 def study_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, H_never_rises=False, knots=13,
                   power_limit_w=None, max_iterations=300, match_posture=False, start=None,
-                  takeoff_vx=None, contact_time=(0.12, 0.35), H_rise_tol=0.0,
+                  takeoff_vx=None, contact_time=None, H_rise_tol=0.0,
                   progress=print):  # fmt: skip
     """(plants, goal, config, guess, force guess) of the study from a touchdown (CoM velocity
     [m/s], central momentum [kg m^2/s]) to the packaged flight's take-off; the guess from
@@ -243,8 +243,9 @@ def study_problem(vx=-3.81, vz=-0.5, H=49.4, H_falls=False, H_never_rises=False,
                        match_posture=match_posture, takeoff_vx=takeoff_vx,
                        mu=platform_mu())  # fmt: skip
     config = SupportOcpConfig(knots=knots, power_limit_w=power_limit_w,
-                              max_iterations=max_iterations,
-                              duration_bounds=tuple(contact_time))  # fmt: skip
+                              max_iterations=max_iterations)  # fmt: skip
+    if contact_time is not None:
+        config.duration_bounds = tuple(contact_time)
     if start is not None:
         return plants, goal, config, *read_start(start, plants)
     return plants, goal, config, *touchdown_guess(plants, (vx, vz), H, progress=progress)

@@ -152,8 +152,9 @@ def read_programs(path=SHOWCASE_FILE) -> tuple[dict, np.ndarray, dict]:
 
 
 #: How far a take-off may lie from the one a file's programs were found for and still fly
-#: them: (positions [m, rad], velocities [m/s, rad/s]), compared on the base and the muscular
-#: hinges (the foot arch is not programmed in flight). The support phase's take-off is
+#: them: (positions [m, rad], velocities [m/s, rad/s]), compared on the base's z and pitch
+#: and the muscular hinges (the foot arch is not programmed in flight; the horizontal
+#: position and velocity do not change the flight, takeoff_offset). The support phase's take-off is
 #: reproduced only to its integration error on another machine: floating-point differences
 #: change the adaptive step sequence. Measured between two machines at the default accuracy:
 #: hinge angles 9.4e-4 rad, hinge rates 2.1e-2 rad/s, base 6.6e-4 rad and 3.2e-2 rad/s (the
