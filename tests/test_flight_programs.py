@@ -167,11 +167,10 @@ def test_a_take_off_moving_faster_horizontally_flies_the_same_motion_carried_alo
     assert b.landing_time == pytest.approx(a.landing_time, abs=1e-9)
     assert b.rotations == pytest.approx(a.rotations, abs=1e-9)
     assert len(b.samples_t) == len(a.samples_t)
-    n = len(a.samples_t)
-    np.testing.assert_allclose(b.samples_t[:n], a.samples_t[:n], atol=1e-12)
-    assert np.abs(b.samples_tau[:n] - a.samples_tau[:n]).max() < 1e-6 * np.abs(a.samples_tau).max()
-    shift = b.samples_x[:n] - a.samples_x[:n]
-    np.testing.assert_allclose(shift[:, ix], 0.4 - 1.5 * a.samples_t[:n], atol=1e-7)
+    np.testing.assert_allclose(b.samples_t, a.samples_t, atol=1e-12)
+    assert np.abs(b.samples_tau - a.samples_tau).max() < 1e-6 * np.abs(a.samples_tau).max()
+    shift = b.samples_x - a.samples_x
+    np.testing.assert_allclose(shift[:, ix], 0.4 - 1.5 * a.samples_t, atol=1e-7)
     np.testing.assert_allclose(shift[:, ivx], -1.5, atol=1e-7)
     others = np.delete(shift, [ix, ivx], axis=1)
     assert np.abs(others).max() < 1e-7

@@ -40,14 +40,21 @@ class MomentumFalls:
     def __init__(self, plant):
         self.cv = CentroidalVelocity(plant)
         self.n = plant.num_positions() + plant.num_velocities()
+        self._last = (None, None)  # (knot state bytes, its (c, J)): interval k's second knot
+        # is interval k+1's first, which the solver evaluates next
+
+    def _centroidal(self, x):
+        key = x.tobytes()
+        if self._last[0] != key:
+            cv = self.cv
+            self._last = (key, centroidal_jacobian(cv.plant, cv.ctx, x[: cv.nq], x[cv.nq :]))
+        return self._last[1]
 
     def __call__(self, z):
-        zv, n = float_values(z), self.n
-        cv, nq = self.cv, self.cv.nq
-        (c0, J0), (c1, J1) = (centroidal_jacobian(cv.plant, cv.ctx, x[:nq], x[nq:])
-                              for x in (zv[:n], zv[n:]))  # fmt: skip
-        value = (c0[4] - c1[4]) * cv.SCALE[2:]
-        return with_gradient(z, value, np.hstack([J0[4:5], -J1[4:5]]) * cv.SCALE[2])
+        zv, n, scale = float_values(z), self.n, self.cv.SCALE[2]
+        (c0, J0), (c1, J1) = self._centroidal(zv[:n]), self._centroidal(zv[n:])
+        value = np.array([(c0[4] - c1[4]) * scale])
+        return with_gradient(z, value, np.hstack([J0[4:5], -J1[4:5]]) * scale)
 
 
 def add_momentum_falls(prog, plant, q, v, rise_tol=0.0) -> None:
