@@ -37,6 +37,7 @@ from drakesynth.optimize.push_off_study import (  # noqa: E402
     load_parameters,
     reduced_problem,
     summary_of,
+    touchdown_spec,
     with_parameters,
     write_study,
 )
@@ -117,6 +118,9 @@ def main(argv=None):
         metavar="NAME=LO:HI:SCALE",
         help="add or re-bound a parameter (e.g. takeoff_rates.ankle=4:14:2)",
     )
+    parser.add_argument("--touchdown", type=float, nargs=3, metavar=("VX", "VZ", "H"),
+                        help="touchdown CoM velocity [m/s] and momentum [kg m^2/s]")  # fmt: skip
+    parser.add_argument("--foot-pitch", type=float, default=None, help="touchdown [rad]")
     parser.add_argument("--tiny", action="store_true", help="the reduced problem of the tests")
     parser.add_argument("--no-replay", action="store_true")
     args = parser.parse_args(argv)
@@ -128,17 +132,20 @@ def main(argv=None):
         parser.error(f"--power-ref must be a positive power in W, got {args.power_ref}")
     if args.v_z is not None and not args.v_z > 0:
         parser.error("--v-z must be > 0 (an upward take-off)")
-    try:
-        start = load_parameters(args.start) if args.start else None
-    except ValueError as err:
-        parser.error(f"--start: {err}")
-    try:
-        parameters = with_parameters(DEFAULT_PARAMETERS, args.param)
-    except ValueError as err:
-        parser.error(f"--param: {err}")
+
+    def read(option, function, *values):
+        try:
+            return function(*values)
+        except ValueError as err:
+            parser.error(f"{option}: {err}")
+
+    start = read("--start", load_parameters, args.start) if args.start else None
+    parameters = read("--param", with_parameters, DEFAULT_PARAMETERS, args.param)
+    touchdown = {**read("--touchdown", touchdown_spec, args.touchdown),
+                 **read("--foot-pitch", touchdown_spec, None, args.foot_pitch)}  # fmt: skip
     problem = reduced_problem(cost=args.cost) if args.tiny else default_problem(
         args.rotations, args.v_z, cost=args.cost, start=start, parameters=parameters,
-        power_ref=args.power_ref)  # fmt: skip
+        power_ref=args.power_ref, touchdown=touchdown)  # fmt: skip
     print(f"push-off program optimisation: {len(problem.parameters)} parameters, goals "
           + ", ".join(f"{g.name} = {g.target:.4g}" for g in problem.goals)
           + f", cost {problem.cost}, solver {args.solver}")  # fmt: skip

@@ -3,9 +3,11 @@
     python systems/rotations_limit.py --out results/rotations_limit     # about 1.5 h on 2 cores
     python systems/rotations_limit.py --rotations 4 --out results/showcase_regenerated
 
-For each number of rotations: the push-off program optimisation from the default touchdown to
-the take-off the flight needs (least peak ratio), then the flight OCP from that synthesised
-take-off down the torque scales to the published maxima (drakesynth.studies.rotations_limit).
+For each number of rotations: the push-off program optimisation from the default touchdown
+(``--touchdown VX VZ H``, ``--foot-pitch``: another one; ``--param``: re-bound or add a
+push-off parameter, as in optimize_push_off.py) to the take-off the flight needs (least
+peak ratio), then the flight OCP from that synthesised take-off down the torque scales to
+the published maxima (drakesynth.studies.rotations_limit).
 Writes into ``--out`` (atomically): summary.json, rotations_limit.png/.pdf, each push-off
 study as push_off_<N>/ (its push_off_parameters.json among them) and the solved flight's
 programs as flight_programs_<N>.json (drakesynth.studies.flight_programs), so that a run with
@@ -29,6 +31,11 @@ matplotlib.use("Agg")
 from drakesynth.errors import check_out_dir  # noqa: E402
 from drakesynth.model.torque_limits import peak_torque_ratio  # noqa: E402
 from drakesynth.optimize.flight_ocp import FlightOcpConfig  # noqa: E402
+from drakesynth.optimize.push_off_study import (  # noqa: E402
+    DEFAULT_PARAMETERS,
+    touchdown_spec,
+    with_parameters,
+)
 from drakesynth.outputs.results import replace_dir  # noqa: E402
 from drakesynth.outputs.results_files import summary_json  # noqa: E402
 from drakesynth.studies.flight_programs_check import save_solution_programs  # noqa: E402
@@ -92,6 +99,11 @@ def main(argv=None):
     parser.add_argument("--knots", type=int, default=LimitConfig.knots)
     parser.add_argument("--grip", type=int, nargs=2, metavar=("FIRST", "LAST"),
                         default=LimitConfig.grip, help="flight knots of the grip")  # fmt: skip
+    parser.add_argument("--touchdown", type=float, nargs=3, metavar=("VX", "VZ", "H"),
+                        help="touchdown CoM velocity [m/s] and momentum [kg m^2/s]")  # fmt: skip
+    parser.add_argument("--foot-pitch", type=float, default=None, help="touchdown [rad]")
+    parser.add_argument("--param", action="append", default=[], metavar="NAME=LO:HI:SCALE",
+                        help="re-bound or add a push-off parameter")  # fmt: skip
     parser.add_argument("--tiny", action="store_true", help="the reduced problems of the tests")
     args = parser.parse_args(argv)
     check_out_dir(parser, args.out)
@@ -104,8 +116,14 @@ def main(argv=None):
     grip = tuple(args.grip) if args.grip else None
     if grip and not 0 < grip[0] < grip[1] < args.knots - 1:
         parser.error(f"--grip {grip[0]} {grip[1]}: need 0 < FIRST < LAST < {args.knots - 1}")
+    try:
+        touchdown = {**touchdown_spec(args.touchdown), **touchdown_spec(None, args.foot_pitch)}
+        with_parameters(DEFAULT_PARAMETERS, args.param)
+    except ValueError as err:
+        parser.error(f"--touchdown/--foot-pitch/--param: {err}")
     config = LimitConfig(rotations=tuple(args.rotations), start=args.start, grip=grip,
-                         max_evaluations=args.max_evaluations, knots=args.knots)  # fmt: skip
+                         max_evaluations=args.max_evaluations, knots=args.knots,
+                         touchdown=touchdown or None, params=tuple(args.param))  # fmt: skip
     if args.tiny:
         config = LimitConfig(rotations=tuple(args.rotations), max_iterations=2,
                              max_evaluations=args.max_evaluations, knots=15,

@@ -14,6 +14,8 @@ from drakesynth.model.plant import (
     REFERENCE_POSTURE,
     TUCK_POSTURE,
     base_velocity_indices,
+    contact_point_positions,
+    contact_point_velocities,
     lowest_contact_height,
     make_plant,
     set_posture,
@@ -110,6 +112,27 @@ def test_standing_and_tucked_whole_body_numbers(human):
     set_posture(plant, context, TUCK_POSTURE)
     _, i_tuck = _whole_body(plant, context)
     assert 3.0 <= i_tuck <= 5.0
+
+
+def test_contact_point_velocities_are_the_rates_of_their_positions(human):
+    """v_WC against central differences of p_WC along q(t) = q0 + t v (every joint of this
+    planar model has qdot = v): a sign or lever-arm error in the rigid-body transfer shows."""
+    plant, instance = human.plant, human.human
+    context = plant.CreateDefaultContext()
+    set_posture(plant, context, {"knee": 0.4, "hip": -0.6, "ankle": 0.2}, base=(0.1, 1.0, -0.3))
+    q0 = plant.GetPositions(context).copy()
+    v = np.linspace(-3.0, 4.0, plant.num_velocities())
+    plant.SetVelocities(context, v)
+    rates = contact_point_velocities(plant, context, instance)
+    h = 1e-6
+    plant.SetPositions(context, q0 + h * v)
+    ahead = contact_point_positions(plant, context, instance)
+    plant.SetPositions(context, q0 - h * v)
+    behind = contact_point_positions(plant, context, instance)
+    for name, v_WC in rates.items():
+        expected = (ahead[name] - behind[name])[[0, 2]] / (2 * h)
+        np.testing.assert_allclose(v_WC, expected, atol=1e-6, err_msg=name)
+        assert np.linalg.norm(expected) > 1.0  # the state moves every point
 
 
 def test_equations_of_motion_match_the_plant():

@@ -193,6 +193,49 @@ def test_configure_sets_named_program_parameters():
     assert set(MUSCLE_JOINTS) <= set(cfg.takeoff_posture)
 
 
+def test_configure_sets_the_touchdown_and_reads_it_back():
+    from drakesynth.optimize.push_off_problem import start_value, touchdown_values
+    from drakesynth.phases.support import PushOffConfig
+
+    base = PushOffConfig()
+    cfg = configure(base, {"touchdown.v_x": -4.6, "touchdown.H_back": 125.0,
+                           "touchdown.foot_pitch": -0.5})  # fmt: skip
+    assert cfg.v_cm == (-4.6, base.v_cm[1]) and cfg.H_back == 125.0 and cfg.foot_pitch == -0.5
+    cfg = configure(cfg, {"touchdown.v_z": -0.8})
+    assert cfg.v_cm == (-4.6, -0.8) and base.v_cm == (-3.81, -0.5)
+    expected = {"v_x": -4.6, "v_z": -0.8, "H_back": 125.0, "foot_pitch": -0.5}
+    assert touchdown_values(cfg) == {f"touchdown.{k}": v for k, v in expected.items()}
+    assert start_value(cfg, "touchdown.v_z") == -0.8
+    with pytest.raises(ValueError, match="unknown push-off parameter 'touchdown.speed'"):
+        configure(base, {"touchdown.speed": 1.0})
+
+
+def test_touchdown_options_round_trip_through_a_parameter_file(tmp_path):
+    from drakesynth.optimize.push_off_study import touchdown_options, touchdown_spec
+    from drakesynth.phases.support import PushOffConfig
+    from drakesynth.studies.push_off_programs import SHOWCASE_PUSH_OFF, push_off_config
+
+    spec = touchdown_spec((-4.6, -0.8, 125.0), None) | touchdown_spec(None, -0.55)
+    cfg = configure(PushOffConfig(), spec)
+    assert touchdown_options(cfg) == " --touchdown -4.6 -0.8 125 --foot-pitch -0.55"
+    assert touchdown_options(PushOffConfig()) == ""
+    path = tmp_path / "p.json"
+    path.write_text(json.dumps({"format": "drakesynth push-off parameters v1",
+                                "parameters": {"contact_time": 0.15},
+                                "touchdown": {"v_x": -4.6, "v_z": -0.8, "H_back": 125.0,
+                                              "foot_pitch": -0.55}}))  # fmt: skip
+    assert load_parameters(path) == {**spec, "contact_time": 0.15}
+    read = push_off_config(path)
+    assert (read.v_cm, read.H_back, read.foot_pitch, read.contact_time) == (
+        (-4.6, -0.8), 125.0, -0.55, 0.15)  # fmt: skip
+    packaged = push_off_config(SHOWCASE_PUSH_OFF)  # no touchdown in it: the default one
+    assert (packaged.v_cm, packaged.H_back) == (PushOffConfig().v_cm, PushOffConfig().H_back)
+    with pytest.raises(ValueError, match="need finite VX VZ H with VZ < 0"):
+        touchdown_spec((-4.6, 0.8, 125.0))
+    with pytest.raises(ValueError, match="the foot pitch must lie in"):
+        touchdown_spec(None, float("nan"))
+
+
 def test_load_parameters_rejects_other_files(tmp_path):
     bad = tmp_path / "p.json"
     bad.write_text(json.dumps({"parameters": {"a": 1.0}}))
@@ -255,8 +298,12 @@ def test_reduced_push_off_reaches_target_and_lowers_peak_ratio(tiny_study):
         assert key in data.files
     # the found parameters: a data file a later study loads
     values = load_parameters(out / "push_off_parameters.json")
+    touchdown = {k: values.pop(k) for k in list(values) if k.startswith("touchdown.")}
     assert values == pytest.approx(summary["parameters"])
     assert set(values) == {"contact_time", "crouch_posture.hip"}
+    assert touchdown == summary["touchdown"] == {"touchdown.v_x": -3.81, "touchdown.v_z": -0.5,
+                                                 "touchdown.H_back": 49.4,
+                                                 "touchdown.foot_pitch": -0.42}  # fmt: skip
 
 
 def test_study_folder_has_figures_replay_and_start(tiny_study):
@@ -279,6 +326,8 @@ def test_study_folder_has_figures_replay_and_start(tiny_study):
         (["--power-ref", "nan"], "--power-ref must be a positive power in W"),
         (["--param", "takeoff_rates.ankle=4"], "--param: 'takeoff_rates.ankle=4': write a"),
         (["--param", "knee=0:1:1"], "--param: unknown push-off parameter 'knee'"),
+        (["--touchdown", "-4.6", "0.8", "125"], "--touchdown: need finite VX VZ H with VZ < 0"),
+        (["--foot-pitch", "1.2"], "--foot-pitch: the foot pitch must lie in [-0.9, 0.3] rad"),
     ],
 )
 def test_script_bad_input_exits_2(args, message, capsys, tmp_path):

@@ -43,13 +43,28 @@ def test_the_figure_draws_push_off_flight_and_their_larger():
 @pytest.mark.parametrize(
     "argv, message",
     [(["--rotations", "0.1"], "between 0.5 and 6"), (["--start", "nowhere.json"], "no such file"),
-     (["--max-evaluations", "0"], "--max-evaluations must be >= 1")],
+     (["--max-evaluations", "0"], "--max-evaluations must be >= 1"),
+     (["--touchdown", "-4.6", "0.8", "125"], "--touchdown/--foot-pitch/--param: need finite"),
+     (["--param", "knee=0:1:1"], "unknown push-off parameter 'knee'")],
 )  # fmt: skip
 def test_command_line_errors(argv, message, tmp_path, capsys):
     with pytest.raises(SystemExit) as info:
         main(argv + ["--out", str(tmp_path / "out")])
     assert info.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_the_touchdown_and_parameters_reach_the_push_off_problem():
+    from drakesynth.studies.rotations_limit import LimitConfig, push_off_problem_for
+
+    config = LimitConfig(touchdown={"touchdown.v_x": -4.6, "touchdown.H_back": 125.0},
+                         params=("touchdown_rates.hip=-4:12:2",))  # fmt: skip
+    problem = push_off_problem_for(4.0, config)
+    base = problem.forward.base
+    assert base.v_cm == (-4.6, PushOffConfig().v_cm[1]) and base.H_back == 125.0
+    assert base.contact_time == push_off_config().contact_time  # the start file still applies
+    names = [p.name for p in problem.parameters]
+    assert names[-1] == "touchdown_rates.hip" and len(names) == 11
 
 
 def test_the_packaged_push_off_programs_configure_the_push_off():

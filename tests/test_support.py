@@ -221,6 +221,20 @@ def test_push_off_record_keeps_feedforward_apart_and_hands_over_at_takeoff(push_
     assert push_off.summary["peak_panel_deflection_m"] < 0.075
 
 
+def test_push_off_reports_how_fast_the_feet_arrive(push_off):
+    """The touchdown's contact-point velocities: the default state brings the balls of the
+    feet in backward and down (the body's pitch rate carries the foot, 0.54 m ahead of the
+    CoM, down faster than the CoM's 0.5 m/s), and the record's first positions move so."""
+    v = push_off.summary["touchdown_point_velocity_m_s"]
+    assert set(v) == set(CONTACT_POINTS)
+    v_x, v_z = v["metatarsal_medial"]
+    assert -1.0 < v_x < -0.5 and -3.0 < v_z < -2.3, v
+    rec = push_off.record
+    dt = rec.t[1] - rec.t[0]
+    step = (rec.p_WContact["heel"][1] - rec.p_WContact["heel"][0])[[0, 2]] / dt
+    np.testing.assert_allclose(step, v["heel"], atol=0.05 + 50 * dt)
+
+
 @pytest.mark.slow
 def test_reference_and_chosen_design_agree_on_the_takeoff(push_off):
     reference = run_push_off(PushOffConfig(integration=REFERENCE))

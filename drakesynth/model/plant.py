@@ -221,6 +221,19 @@ def contact_point_positions(plant, context, instance=None) -> dict:
     }
 
 
+def contact_point_velocities(plant, context, instance=None) -> dict:
+    """World velocities v_WC (x, z) of the four foot contact points [m/s]."""
+    out = {}
+    for name, frame in contact_frames(plant, instance).items():
+        V_WB = frame.body().EvalSpatialVelocityInWorld(context)
+        p_BoC_W = frame.CalcPoseInWorld(context).translation() - (
+            frame.body().EvalPoseInWorld(context).translation()
+        )
+        v_WC = V_WB.translational() + np.cross(V_WB.rotational(), p_BoC_W)
+        out[name] = (float(v_WC[0]), float(v_WC[2]))
+    return out
+
+
 def lowest_contact_height(plant, context, instance=None) -> float:
     """Lowest world z of the four foot contact points [m]."""
     return min(p[2] for p in contact_point_positions(plant, context, instance).values())

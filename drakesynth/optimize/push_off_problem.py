@@ -47,6 +47,9 @@ DICT_FIELDS = (
     "touchdown_rates",
 )
 TIME_FIELDS = ("contact_time", "crouch_fraction", "hold_time")
+#: The touchdown state's numbers, addressed as ``"touchdown.<name>"``: the CoM velocity
+#: (v_x, v_z) [m/s], the central momentum H_back [kg m^2/s] and the foot's pitch [rad]
+TOUCHDOWN_FIELDS = ("v_x", "v_z", "H_back", "foot_pitch")
 #: The peak cost's term of the total positive joint power (push_off_problem's ``power_ref``)
 POWER_TERM = "power"
 #: The showcase's take-off (default PushOffConfig, continuous support phase; measured at the
@@ -61,14 +64,28 @@ def configure(base, values: dict):
         head, _, joint = name.partition(".")
         if head in TIME_FIELDS and not joint:
             setattr(cfg, head, float(value))
+        elif head == "touchdown" and joint in TOUCHDOWN_FIELDS:
+            if joint in ("v_x", "v_z"):
+                v_x, v_z = cfg.v_cm
+                cfg.v_cm = (float(value), v_z) if joint == "v_x" else (v_x, float(value))
+            else:
+                setattr(cfg, joint, float(value))
         elif head in DICT_FIELDS and joint in MUSCLE_JOINTS:
             getattr(cfg, head)[joint] = float(value)
         else:
             raise ValueError(
-                f"unknown push-off parameter {name!r}; use one of {list(TIME_FIELDS)} or "
+                f"unknown push-off parameter {name!r}; use one of {list(TIME_FIELDS)}, "
+                f"'touchdown.<{'|'.join(TOUCHDOWN_FIELDS)}>' or "
                 f"'<{'|'.join(DICT_FIELDS)}>.<hinge>' with a hinge of {list(MUSCLE_JOINTS)}"
             )
     return cfg
+
+
+def touchdown_values(cfg) -> dict:
+    """The touchdown of the push-off configuration ``cfg`` as ``configure`` names -> values."""
+    v_x, v_z = cfg.v_cm
+    values = dict(v_x=v_x, v_z=v_z, H_back=cfg.H_back, foot_pitch=cfg.foot_pitch)
+    return {f"touchdown.{k}": float(values[k]) for k in TOUCHDOWN_FIELDS}
 
 
 def synthesise_push_off(cfg, max_wall: float | None = None):
@@ -180,5 +197,7 @@ def push_off_problem(parameters, targets: dict, base=None, cost="peak", tol=0.00
 def start_value(base, name: str) -> float:
     head, _, joint = name.partition(".")
     configure(base, {name: 0.0})  # validates the name
+    if head == "touchdown":
+        return touchdown_values(base)[name]
     value = getattr(base, head)
     return float(value.get(joint, 0.0) if joint else value)

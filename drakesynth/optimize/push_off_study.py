@@ -24,6 +24,7 @@ from drakesynth.optimize.push_off_problem import (
     SHOWCASE_TAKEOFF,
     push_off_problem,
     takeoff_for_rotations,
+    touchdown_values,
 )
 
 #: (name, lower, upper, scale) of the default problem. The showcase's peak ratio is the
@@ -83,18 +84,20 @@ def parameter_specs(parameters) -> list:
 
 
 def default_problem(rotations=4.0, v_z=None, cost="peak", parameters=None, max_wall=300.0,
-                    tol=0.01, start=None, power_ref=None):  # fmt: skip
+                    tol=0.01, start=None, power_ref=None, touchdown=None):  # fmt: skip
     """From the showcase's touchdown: the take-off the flight needs for ``rotations``, each
     goal to ``tol`` (relative; 1 %: a first run at 0.5 % had SLSQP's iterates at -1.0 %
     on H_back while the cost fell, so within its budget only the start met the band).
     ``start``: parameter name -> value to start from (e.g. :func:`load_parameters` of an
-    earlier run); default the showcase's PushOffConfig(). ``power_ref`` [W]: the total
-    positive joint power enters the peak cost as its ratio to it (push_off_problem)."""
+    earlier run, its touchdown included); default the showcase's PushOffConfig().
+    ``touchdown``: name -> value of ``touchdown.<v_x|v_z|H_back|foot_pitch>``, applied after
+    ``start``. ``power_ref`` [W]: the total positive joint power enters the peak cost as its
+    ratio to it (push_off_problem)."""
     from drakesynth.optimize.push_off_problem import configure
     from drakesynth.phases.support import PushOffConfig
 
     targets = takeoff_for_rotations(rotations, v_z)
-    base = configure(PushOffConfig(), start or {})
+    base = configure(configure(PushOffConfig(), start or {}), touchdown or {})
     return push_off_problem(parameters or DEFAULT_PARAMETERS, targets, base=base, cost=cost,
                             tol=tol, max_wall=max_wall, power_ref=power_ref)  # fmt: skip
 
@@ -138,6 +141,7 @@ def summary_of(result, problem, extra=None) -> dict:
         parameters=result.values, start_parameters=result.start_values,
         bounds={p.name: [p.lower, p.upper] for p in problem.parameters},
         showcase_takeoff=SHOWCASE_TAKEOFF,
+        touchdown=touchdown_values(problem.forward.base),
         history=[{k: v for k, v in h.items() if k != "u"} for h in result.history],
     )  # fmt: skip
     if result.motion is not None:
@@ -202,13 +206,16 @@ def _swap_in(stage: Path, out_dir: Path) -> None:
 def save_parameters(path, result, problem) -> Path:
     """The found parameters (names as in drakesynth.optimize.push_off_problem.configure)."""
     power_ref = getattr(problem.forward, "power_ref", None)
+    base = problem.forward.base
     data = dict(
         format=PARAMETERS_FORMAT, parameters=result.values, target_reached=result.target_reached,
         goals={g.name: g.target for g in problem.goals}, cost_kind=problem.cost,
         cost=result.cost, solver=result.solver,
         peak_torque_ratio={k: v for k, v in result.peaks.items() if k != POWER_TERM},
         peak_power_ratio=result.peaks.get(POWER_TERM), power_ref_w=power_ref,
+        touchdown={k.partition(".")[2]: v for k, v in touchdown_values(base).items()},
         regenerate="python systems/optimize_push_off.py --out <folder>"
+        + touchdown_options(base)
         + (f" --power-ref {power_ref:g}" if power_ref is not None else "")
         + "".join(f" --param {spec}" for spec in parameter_specs(
             (p.name, p.lower, p.upper, p.scale) for p in problem.parameters)),
@@ -217,16 +224,53 @@ def save_parameters(path, result, problem) -> Path:
     return Path(path)
 
 
+def touchdown_spec(touchdown=None, foot_pitch=None) -> dict:
+    """``configure`` names -> values of a touchdown given as (v_x, v_z, H_back) [m/s, m/s,
+    kg m^2/s] and a foot pitch [rad] (either None: the default's). Raises ValueError naming
+    the bad value: a touchdown descends (v_z < 0) and every value is finite."""
+    out = {}
+    if touchdown is not None:
+        v_x, v_z, H = (float(x) for x in touchdown)
+        if not (np.isfinite([v_x, v_z, H]).all() and v_z < 0):
+            raise ValueError(f"need finite VX VZ H with VZ < 0 (a descent), got {v_x} {v_z} {H}")
+        out.update({"touchdown.v_x": v_x, "touchdown.v_z": v_z, "touchdown.H_back": H})
+    if foot_pitch is not None:
+        if not (np.isfinite(foot_pitch) and -0.9 <= foot_pitch <= 0.3):
+            raise ValueError(f"the foot pitch must lie in [-0.9, 0.3] rad, got {foot_pitch}")
+        out["touchdown.foot_pitch"] = float(foot_pitch)
+    return out
+
+
+def touchdown_options(cfg) -> str:
+    """The optimize_push_off.py options that set the touchdown of ``cfg`` ("" for the
+    default touchdown)."""
+    from drakesynth.phases.support import PushOffConfig
+
+    default, here = touchdown_values(PushOffConfig()), touchdown_values(cfg)
+    out = ""
+    state = [f"touchdown.{k}" for k in ("v_x", "v_z", "H_back")]
+    if any(here[k] != default[k] for k in state):
+        out += " --touchdown " + " ".join(f"{here[k]:g}" for k in state)
+    if here["touchdown.foot_pitch"] != default["touchdown.foot_pitch"]:
+        out += f" --foot-pitch {here['touchdown.foot_pitch']:g}"
+    return out
+
+
 def load_parameters(path) -> dict:
-    """Parameter name -> value from a push_off_parameters.json; apply them with
-    ``configure(PushOffConfig(), values)``."""
+    """Parameter name -> value from a push_off_parameters.json, its touchdown included (names
+    ``touchdown.<v_x|v_z|H_back|foot_pitch>``; a file without one ran from the default
+    touchdown); apply them with ``configure(PushOffConfig(), values)``."""
     try:
         data = json.loads(Path(path).read_text())
     except (OSError, json.JSONDecodeError) as exc:
         raise ValueError(f"cannot read push-off parameters from {path}: {exc}") from exc
     if data.get("format") != PARAMETERS_FORMAT or not isinstance(data.get("parameters"), dict):
         raise ValueError(f"{path} is not a '{PARAMETERS_FORMAT}' file")
-    values = {str(k): float(v) for k, v in data["parameters"].items()}
+    touchdown = data.get("touchdown") or {}
+    if not isinstance(touchdown, dict):
+        raise ValueError(f"{path}: 'touchdown' must map v_x, v_z, H_back, foot_pitch to numbers")
+    values = {f"touchdown.{k}": float(v) for k, v in touchdown.items()}
+    values.update({str(k): float(v) for k, v in data["parameters"].items()})
     if not all(np.isfinite(list(values.values()))):
         raise ValueError(f"{path} holds non-finite parameter values")
     return values

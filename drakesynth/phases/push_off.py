@@ -16,6 +16,7 @@ from drakesynth.engine.programs import chain_spans
 from drakesynth.model.plant import (
     ARCH_JOINTS,
     MUSCLE_JOINTS,
+    contact_point_velocities,
     lowest_contact_height,
     set_base_velocity_for,
     set_posture,
@@ -47,6 +48,12 @@ class PushOffConfig:
     t = crouch_fraction * contact_time) -> ``takeoff_posture`` with ``takeoff_rates`` at
     contact_time -> rest after ``hold_time``. A hinge not named in a rates dict has rate 0
     there. The phase ends at take-off, found by a witness function.
+
+    The foot's contact points arrive with the velocity the touchdown state gives them
+    (summary ``touchdown_point_velocity_m_s``; the default: balls of the feet at (-0.7, -2.7)
+    m/s). A faster backward touchdown with more momentum and the hinges at rest brings them in
+    far faster (measured at (-4.6, -0.8) m/s, H 125: (+4.0, -6.7) m/s, the body rotating at
+    9.7 rad/s over a foot 0.54 m ahead of the CoM), and the programmed hinges cannot yield.
     """
 
     integration: Integration = field(default_factory=Integration)
@@ -124,13 +131,17 @@ def run_push_off(
     programs = [CoordinateProgram(j, p) for j, p in push_off_programs(cfg).items()]
     systems = build_support(programs, cfg.integration, meshcat=meshcat)
     plant, human = systems.setup.plant, systems.setup.human
+    context = plant.CreateDefaultContext()
     x0 = set_touchdown(
-        plant, plant.CreateDefaultContext(), human, cfg.touchdown_posture, cfg.touchdown_rates,
+        plant, context, human, cfg.touchdown_posture, cfg.touchdown_rates,
         cfg.v_cm, cfg.H_back, cfg.foot_pitch,
     )  # fmt: skip
+    v_touch = contact_point_velocities(plant, context, human)
     step_watch = None if watch is None else watch(plant, systems.synth)
     timing = simulate(systems, x0, cfg.max_time, max_wall=max_wall, watch=step_watch)
-    return finish(systems, timing)
+    result = finish(systems, timing)
+    result.summary["touchdown_point_velocity_m_s"] = {n: list(v) for n, v in v_touch.items()}
+    return result
 
 
 def finish(systems: SupportSystems, timing: dict, mu=None) -> SupportResult:

@@ -30,10 +30,12 @@ from drakesynth.optimize.flight_study import CONTINUATION, optimise_flight
 from drakesynth.optimize.program_solvers import solve
 from drakesynth.optimize.push_off_problem import takeoff_for_rotations
 from drakesynth.optimize.push_off_study import (
+    DEFAULT_PARAMETERS,
     default_problem,
     load_parameters,
     reduced_problem,
     summary_of,
+    with_parameters,
     write_study,
 )
 from drakesynth.studies.push_off_programs import SHOWCASE_PUSH_OFF
@@ -58,6 +60,12 @@ class LimitConfig:
     upright_tolerance_deg: float = 5.0
     #: (first, last) knot of the hands' grip on the shins in the flight (None: no grip)
     grip: tuple | None = None
+    #: the touchdown, as ``touchdown.<v_x|v_z|H_back|foot_pitch>`` -> value, applied after
+    #: ``start`` (None: the start file's, else PushOffConfig's)
+    touchdown: dict | None = None
+    #: push-off parameters re-bounded or added, ``"name=lower:upper:scale"``
+    #: (drakesynth.optimize.push_off_study.with_parameters)
+    params: tuple = ()
     #: the reduced problems of the tests: the two-parameter push-off (its H_back goal scaled
     #: with N) and the flight at the scales given, on ``knots`` knots
     reduced: bool = False
@@ -71,7 +79,9 @@ def push_off_problem_for(rotations: float, config: LimitConfig):
 
         return reduced_problem(target=REDUCED_H_BACK * rotations / 4.0)
     start = load_parameters(config.start) if config.start else None
-    return default_problem(rotations, start=start)
+    parameters = with_parameters(DEFAULT_PARAMETERS, config.params)
+    return default_problem(rotations, start=start, touchdown=config.touchdown,
+                           parameters=parameters)  # fmt: skip
 
 
 def flight_limit(x0, t0: float, rotations: float, config: LimitConfig, progress=None) -> dict:
