@@ -59,10 +59,16 @@ def test_the_pair_has_no_net_force_and_the_virtual_power_of_two_point_forces():
     a = plant.GetBodyByName("hand").body_frame()
     b = plant.GetBodyByName("shank").body_frame()
 
+    p_AQ = np.array([0.0, 0.0, -0.09])
+    # B: the shank's material point under the hand in this posture (not the grip point p_BQ)
+    p_BA = b.CalcPoseInWorld(ctx).inverse() @ (a.CalcPoseInWorld(ctx) @ p_AQ)
+    p_WB_grip = b.CalcPoseInWorld(ctx) @ np.array([0.0, 0.0, 0.25])
+    assert np.linalg.norm(a.CalcPoseInWorld(ctx) @ p_AQ - p_WB_grip) > 0.05  # off the grip
+
     def gap(q):
         plant.SetPositions(ctx, q)
-        pa = plant.CalcPointsPositions(ctx, a, np.array([0.0, 0.0, -0.09]), world).ravel()
-        pb = plant.CalcPointsPositions(ctx, b, np.array([0.0, 0.0, 0.25]), world).ravel()
+        pa = plant.CalcPointsPositions(ctx, a, p_AQ, world).ravel()
+        pb = plant.CalcPointsPositions(ctx, b, p_BA, world).ravel()
         return pa - pb
 
     q = plant.GetPositions(ctx)
@@ -81,23 +87,27 @@ def test_the_pair_has_no_net_force_and_the_virtual_power_of_two_point_forces():
     )
 
 
-def test_a_flight_with_the_grip_keeps_the_com_parabola_and_turns_by_the_pairs_moment():
-    """Momentum theorems on the dynamics themselves (no projection): the pair adds no force,
-    so the CoM falls at g; away from the grip point it has the moment (p_WA - p_WB) x f."""
+def test_a_flight_with_the_grip_keeps_the_com_parabola_and_its_momentum():
+    """Momentum theorems on the dynamics themselves (no projection): the pair acts at one
+    world point, so the CoM falls at g and the central momentum stays constant, although the
+    hands of this hand-set tuck are nowhere near the grip point; the pair does change the
+    hinge torques (its teeth)."""
     from drakesynth.optimize.flight_study import rigid_takeoff
 
     x0 = rigid_takeoff(v_z=5.0, H=80.0)
     f = np.array([[0.0, 0.0], [400.0, -300.0], [400.0, -300.0], [0.0, 0.0]])
     profile = GripProfile([0.05, 0.1, 0.25, 0.3], f)
-    config = FlightConfig(rotations=1.0, grip=profile, sample_period=0.002)
-    run = simulate_flight(x0, 0.0, 0.35, config, record=True)
+    runs = [simulate_flight(x0, 0.0, 0.35, FlightConfig(rotations=1.0, grip=grip,
+                                                        sample_period=0.002), record=True)
+            for grip in (profile, None)]  # fmt: skip
+    run = runs[0]
     setup = make_plant(platform=False)
     plant, ctx = setup.plant, setup.plant.CreateDefaultContext()
     world = plant.world_frame()
     a = plant.GetBodyByName("hand").body_frame()
     b = plant.GetBodyByName("shank").body_frame()
     series = kinematic_series(plant, ctx, run.samples_x)
-    moment = []
+    gaps = []
     for k, x in enumerate(run.samples_x):
         plant.SetPositionsAndVelocities(ctx, x)
         J = plant.CalcJacobianCenterOfMassTranslationalVelocity(
@@ -109,15 +119,11 @@ def test_a_flight_with_the_grip_keeps_the_com_parabola_and_turns_by_the_pairs_mo
         np.testing.assert_allclose(J @ run.samples_vdot[k] + bias, [0, 0, -G], atol=1e-7 * G)
         p_WA = plant.CalcPointsPositions(ctx, a, np.array([0, 0, -0.09]), world)
         p_WB = plant.CalcPointsPositions(ctx, b, np.array([0, 0, 0.25]), world)
-        r = (p_WA - p_WB).ravel()
-        moment.append(np.cross(r, profile.force(run.samples_t[k]))[1])
-    moment = np.array(moment)
+        gaps.append(np.linalg.norm(p_WA - p_WB))
     t, H = run.samples_t, series["H_back"]
-    # H_back = -H_y: dH_back/dt = -(r x f)_y
-    inside = (t >= 0.05) & (t <= 0.3)
-    change = -np.trapezoid(moment[inside], t[inside])
-    assert abs(change) > 5.0  # the test has teeth: the pair turns the body by several units
-    i0, i1 = np.flatnonzero(inside)[[0, -1]]
-    assert H[i1] - H[i0] == pytest.approx(change, rel=0.02)
-    before, after = t < 0.05, t > 0.3
-    assert np.ptp(H[before]) < 1e-4 * abs(H[0]) and np.ptp(H[after]) < 1e-4 * abs(H[0])
+    inside = (t >= 0.1) & (t <= 0.25)
+    assert min(np.array(gaps)[inside]) > 0.05  # the hands are off the grip point
+    # the pair at two points would turn the body by int (p_WA - p_WB) x f dt, several units
+    assert np.ptp(H) < 1e-4 * abs(H[0])
+    tau_grip, tau_free = (np.interp(0.2, r.samples_t, r.samples_tau[:, 8]) for r in runs)
+    assert abs(tau_grip - tau_free) > 20.0

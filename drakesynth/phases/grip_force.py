@@ -7,9 +7,13 @@ hinge torques it solves for are the ones that hold the tuck *together with* the 
 
     tau_grip = J_A^T f_WA - J_B^T f_WA = (J_A - J_B)^T f_WA                     (nv,)
 
-J_A, J_B: translational Jacobians (3 x nv, wrt v, world frame) of the two points. A pair of
-equal and opposite forces has no net force on the body; at the grip (p_WA = p_WB) it has no
-net moment either, so it leaves the momenta of the flight unchanged.
+J_A: translational Jacobian (3 x nv, wrt v, world frame) of the hand point A; J_B: that of
+the shank's material point at A's world position (the shin under the hand). Both forces act
+at the one world point p_WA, so the pair has neither a net force nor a net moment and leaves
+the momenta of the flight unchanged wherever the synthesised hand is. (At the optimised grip
+p_WA = p_WB, B = ``p_BQ``; between the knots the synthesis may carry the hand a few cm off it.
+With -f_WA applied at p_BQ instead, the pair's moment (p_WA - p_WB) x f_WA turned an earlier
+grip flight's synthesis to 3.944 rotations against the optimisation's 3.989.)
 """
 
 from __future__ import annotations
@@ -87,12 +91,16 @@ class GripForce(LeafSystem):
 
 
 def grip_jacobian(plant, context, frame_a, frame_b, profile: GripProfile) -> np.ndarray:
-    """J_A - J_B (3 x nv): translational Jacobians of A and B wrt v, world frame."""
+    """J_A - J_B (3 x nv) wrt v, world frame: A the hand point ``p_AQ``, B the point of
+    ``frame_b`` at A's world position (module docstring)."""
     world = plant.world_frame()
+    p_AQ = np.asarray(profile.p_AQ, float)
+    p_WA = frame_a.CalcPoseInWorld(context) @ p_AQ
+    p_BA = frame_b.CalcPoseInWorld(context).inverse() @ p_WA
 
     def jac(frame, p):
         return plant.CalcJacobianTranslationalVelocity(
-            context, JacobianWrtVariable.kV, frame, np.asarray(p, float), world, world
+            context, JacobianWrtVariable.kV, frame, p, world, world
         )
 
-    return jac(frame_a, profile.p_AQ) - jac(frame_b, profile.p_BQ)
+    return jac(frame_a, p_AQ) - jac(frame_b, p_BA)
