@@ -97,27 +97,16 @@ def main(argv=None):
     parser.add_argument("--cost", choices=("peak", "effort"), default="peak")
     parser.add_argument("--solver", choices=("slsqp", "snopt", "ipopt"), default="slsqp")
     parser.add_argument("--starts", type=int, default=1, help="multi-start points")
-    parser.add_argument(
-        "--workers", type=int, default=1, help="Dask worker processes for the starts"
-    )
+    parser.add_argument("--workers", type=int, default=1, help="Dask processes for the starts")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler address for the starts")
     parser.add_argument("--max-iterations", type=int, default=20)
     parser.add_argument("--max-evaluations", type=int, default=200, help="syntheses per start")
-    parser.add_argument(
-        "--start",
-        type=Path,
-        default=None,
-        help="push_off_parameters.json of an earlier run to start from",
-    )
+    parser.add_argument("--start", type=Path, default=None,
+                        help="push_off_parameters.json of an earlier run")  # fmt: skip
     parser.add_argument("--power-ref", type=float, default=None, metavar="W",
                         help="the peak cost also bounds the total positive power / W")  # fmt: skip
-    parser.add_argument(
-        "--param",
-        action="append",
-        default=[],
-        metavar="NAME=LO:HI:SCALE",
-        help="add or re-bound a parameter (e.g. takeoff_rates.ankle=4:14:2)",
-    )
+    parser.add_argument("--param", action="append", default=[], metavar="NAME=LO:HI:SCALE",
+                        help="add or re-bound one, e.g. takeoff_rates.ankle=4:14:2")  # fmt: skip
     parser.add_argument("--touchdown", type=float, nargs=3, metavar=("VX", "VZ", "H"),
                         help="touchdown CoM velocity [m/s] and momentum [kg m^2/s]")  # fmt: skip
     parser.add_argument("--foot-pitch", type=float, default=None, help="touchdown [rad]")
