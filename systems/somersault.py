@@ -50,14 +50,18 @@ def run(
     meshcat=None,
     progress=print,
     flight_programs: Path | None = None,
+    push_off_programs: Path | None = None,
 ) -> dict:
     """Runs the study and writes its results; returns the summary. ``push_off`` None: the
-    default touchdown with the packaged optimised push-off programs; ``flight_programs`` None:
-    the packaged optimised flight (flown when the take-off is the one it was found for)."""
+    push-off programs of ``push_off_programs`` (a push_off_parameters.json, from its own
+    touchdown; None: the packaged optimised ones); ``flight_programs`` None: the packaged
+    optimised flight (flown when the take-off is the one it was found for)."""
     start = time.perf_counter()
     config = SomersaultConfig(push_off=push_off, flight=flight or FlightConfig())
     if flight_programs is not None:
         config.flight_programs = Path(flight_programs)
+    if push_off_programs is not None:
+        config.push_off_programs = Path(push_off_programs)
     record, summary = run_somersault(config, progress=progress, meshcat=meshcat)
     summary["wall_time_s"]["total_synthesis"] = time.perf_counter() - start
     if progress:
@@ -82,7 +86,14 @@ def main(argv=None):
     parser.add_argument("--flight-programs", type=Path, default=None, metavar="FILE",
                         help="flight programs (optimize_flight.py --save-programs) to fly; "
                         "default the packaged showcase_flight.json")  # fmt: skip
-    defaults = push_off_config(SomersaultConfig.push_off_programs)  # the main job's programs
+    parser.add_argument("--push-off-programs", type=Path, default=None, metavar="FILE",
+                        help="push-off programs (optimize_push_off.py's push_off_parameters"
+                        ".json) and their touchdown; default the packaged ones")  # fmt: skip
+    programs = parser.parse_known_args(argv)[0].push_off_programs
+    try:  # the touchdown options' defaults are the programs' touchdown
+        defaults = push_off_config(programs or SomersaultConfig.push_off_programs)
+    except ValueError as err:
+        parser.error(f"--push-off-programs: {err}")
     values = dict(vx=defaults.v_cm[0], vz=defaults.v_cm[1], H=defaults.H_back,
                   **{"foot-pitch": defaults.foot_pitch})  # fmt: skip
     for option, text in TOUCHDOWN_OPTIONS.items():
@@ -97,7 +108,7 @@ def main(argv=None):
         parser.error(f"--rotations must be positive, got {args.rotations}")
     try:
         push_off = push_off_from_args(args, defaults)
-        if push_off == defaults:  # the default touchdown: the study's own (packaged) programs
+        if push_off == defaults:  # the programs' own touchdown: run them as they are
             push_off = None
         flight = FlightConfig(rotations=args.rotations)
     except ValueError as err:
@@ -113,9 +124,8 @@ def main(argv=None):
 
         meshcat = StartMeshcat()
     try:
-        summary = run(
-            args.out, push_off, flight, meshcat=meshcat, flight_programs=args.flight_programs
-        )
+        summary = run(args.out, push_off, flight, meshcat=meshcat,
+                      flight_programs=args.flight_programs, push_off_programs=programs)  # fmt: skip
     except StudyError as err:  # the previous results in --out stay as they were
         exit_on_study_error(err, parser.prog)
     print(report(summary))

@@ -42,6 +42,28 @@ def test_somersault_with_too_little_momentum_for_the_rotations(previous_results,
     assert_untouched(previous_results)
 
 
+def test_somersault_runs_the_push_off_file_from_its_own_touchdown(previous_results, tmp_path,
+                                                                    capsys):  # fmt: skip
+    # The packaged programs with the touchdown of the test above, as a parameter file: run
+    # from the file's touchdown (not the default one, from which the same programs turn
+    # four times), the flight again cannot turn; a file that is none is one line too.
+    import json
+
+    from drakesynth.studies.push_off_programs import SHOWCASE_PUSH_OFF
+
+    data = json.loads(SHOWCASE_PUSH_OFF.read_text())
+    data["touchdown"] = {"v_x": -5.5, "v_z": -1.5, "H_back": 140.0, "foot_pitch": -0.42}
+    path = tmp_path / "push_off_parameters.json"
+    path.write_text(json.dumps(data))
+    argv = ["--push-off-programs", str(path), "--out", str(previous_results)]
+    code, line = run_main(somersault.main, argv, capsys)
+    assert code == 2 and "push-off must give more" in line
+    assert_untouched(previous_results)
+    path.write_text("{}")
+    code, line = run_main(somersault.main, argv, capsys)
+    assert code == 2 and f"--push-off-programs: {path} is not a" in line
+
+
 def test_somersault_rejects_non_finite_and_negative_rotations(tmp_path, capsys):
     code, line = run_main(somersault.main, ["--rotations", "-1", "--out", str(tmp_path)], capsys)
     assert code == 2 and "--rotations must be positive" in line
