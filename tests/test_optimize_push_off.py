@@ -236,6 +236,27 @@ def test_touchdown_options_round_trip_through_a_parameter_file(tmp_path):
         touchdown_spec(None, float("nan"))
 
 
+def test_a_parameter_file_alone_configures_the_optimised_push_off(tmp_path):
+    """A start value that is not optimised and a touchdown travel in the file: loading it
+    gives the configuration the optimisation ran (not PushOffConfig's value)."""
+    from types import SimpleNamespace
+
+    from drakesynth.optimize.push_off_study import default_problem, save_parameters
+    from drakesynth.phases.support import PushOffConfig
+
+    problem = default_problem(start={"takeoff_rates.knee": -10.0, "contact_time": 0.2},
+                              touchdown={"touchdown.H_back": 125.0})  # fmt: skip
+    values = {p.name: p.start for p in problem.parameters}
+    result = SimpleNamespace(values=values, target_reached=True, cost=3.0, solver="slsqp",
+                             peaks={"knee": 3.0})  # fmt: skip
+    path = save_parameters(tmp_path / "p.json", result, problem)
+    data = json.loads(path.read_text())
+    assert data["fixed"] == {"takeoff_rates.knee": -10.0}  # contact_time is a parameter
+    read = configure(PushOffConfig(), load_parameters(path))
+    assert read == configure(problem.forward.base, values) and read.H_back == 125.0
+    assert read.takeoff_rates["knee"] == -10.0 != PushOffConfig().takeoff_rates["knee"]
+
+
 def test_load_parameters_rejects_other_files(tmp_path):
     bad = tmp_path / "p.json"
     bad.write_text(json.dumps({"parameters": {"a": 1.0}}))

@@ -88,6 +88,15 @@ def touchdown_values(cfg) -> dict:
     return {f"touchdown.{k}": float(values[k]) for k in TOUCHDOWN_FIELDS}
 
 
+def program_values(cfg) -> dict:
+    """The programs of the push-off configuration ``cfg`` as ``configure`` names -> values
+    (the knot times, and every hinge's knot values and rates; a rate not given is 0)."""
+    out = {name: float(getattr(cfg, name)) for name in TIME_FIELDS}
+    for head in DICT_FIELDS:
+        out.update({f"{head}.{j}": float(getattr(cfg, head).get(j, 0.0)) for j in MUSCLE_JOINTS})
+    return out
+
+
 def synthesise_push_off(cfg, max_wall: float | None = None):
     """THE forward model: the support-phase synthesis of the push-off ``cfg`` (one home: the
     only call into drakesynth.phases.support, re-wired here when its API changes).

@@ -22,6 +22,7 @@ import numpy as np
 from drakesynth.optimize.push_off_problem import (
     POWER_TERM,
     SHOWCASE_TAKEOFF,
+    program_values,
     push_off_problem,
     takeoff_for_rotations,
     touchdown_values,
@@ -204,11 +205,19 @@ def _swap_in(stage: Path, out_dir: Path) -> None:
 
 
 def save_parameters(path, result, problem) -> Path:
-    """The found parameters (names as in drakesynth.optimize.push_off_problem.configure)."""
+    """The found parameters (names as in drakesynth.optimize.push_off_problem.configure), the
+    touchdown and the start's program values that were not optimised (``fixed``): the file
+    alone configures the push-off that was optimised."""
+    from drakesynth.phases.support import PushOffConfig
+
     power_ref = getattr(problem.forward, "power_ref", None)
     base = problem.forward.base
+    default = program_values(PushOffConfig())
+    fixed = {n: v for n, v in program_values(base).items()  # set by the start, not optimised
+             if n not in result.values and v != default[n]}  # fmt: skip
     data = dict(
-        format=PARAMETERS_FORMAT, parameters=result.values, target_reached=result.target_reached,
+        format=PARAMETERS_FORMAT, parameters=result.values, fixed=fixed,
+        target_reached=result.target_reached,
         goals={g.name: g.target for g in problem.goals}, cost_kind=problem.cost,
         cost=result.cost, solver=result.solver,
         peak_torque_ratio={k: v for k, v in result.peaks.items() if k != POWER_TERM},
@@ -257,19 +266,20 @@ def touchdown_options(cfg) -> str:
 
 
 def load_parameters(path) -> dict:
-    """Parameter name -> value from a push_off_parameters.json, its touchdown included (names
-    ``touchdown.<v_x|v_z|H_back|foot_pitch>``; a file without one ran from the default
-    touchdown); apply them with ``configure(PushOffConfig(), values)``."""
+    """Parameter name -> value from a push_off_parameters.json, its fixed program values and
+    touchdown included (names ``touchdown.<v_x|v_z|H_back|foot_pitch>``; a file without one
+    ran from the default touchdown); apply them with ``configure(PushOffConfig(), values)``."""
     try:
         data = json.loads(Path(path).read_text())
     except (OSError, json.JSONDecodeError) as exc:
         raise ValueError(f"cannot read push-off parameters from {path}: {exc}") from exc
     if data.get("format") != PARAMETERS_FORMAT or not isinstance(data.get("parameters"), dict):
         raise ValueError(f"{path} is not a '{PARAMETERS_FORMAT}' file")
-    touchdown = data.get("touchdown") or {}
-    if not isinstance(touchdown, dict):
-        raise ValueError(f"{path}: 'touchdown' must map v_x, v_z, H_back, foot_pitch to numbers")
-    values = {f"touchdown.{k}": float(v) for k, v in touchdown.items()}
+    touchdown, fixed = data.get("touchdown") or {}, data.get("fixed") or {}
+    if not (isinstance(touchdown, dict) and isinstance(fixed, dict)):
+        raise ValueError(f"{path}: 'touchdown' and 'fixed' must map names to numbers")
+    values = {str(k): float(v) for k, v in fixed.items()}
+    values.update({f"touchdown.{k}": float(v) for k, v in touchdown.items()})
     values.update({str(k): float(v) for k, v in data["parameters"].items()})
     if not all(np.isfinite(list(values.values()))):
         raise ValueError(f"{path} holds non-finite parameter values")
