@@ -245,16 +245,21 @@ def test_a_parameter_file_alone_configures_the_optimised_push_off(tmp_path):
     from drakesynth.phases.support import PushOffConfig
 
     problem = default_problem(start={"takeoff_rates.knee": -10.0, "contact_time": 0.2},
-                              touchdown={"touchdown.H_back": 125.0})  # fmt: skip
-    values = {p.name: p.start for p in problem.parameters}
+                              touchdown={"touchdown.H_back": 125.0},
+                              parameters=[("contact_time", 0.1, 0.3, 0.02),
+                                          ("touchdown.foot_pitch", -0.7, -0.2, 0.1)])  # fmt: skip
+    values = {"contact_time": 0.21, "touchdown.foot_pitch": -0.5}  # "found"
     result = SimpleNamespace(values=values, target_reached=True, cost=3.0, solver="slsqp",
                              peaks={"knee": 3.0})  # fmt: skip
     path = save_parameters(tmp_path / "p.json", result, problem)
     data = json.loads(path.read_text())
     assert data["fixed"] == {"takeoff_rates.knee": -10.0}  # contact_time is a parameter
+    assert data["touchdown"]["foot_pitch"] == -0.5 and data["touchdown"]["H_back"] == 125.0
+    assert "--touchdown -3.81 -0.5 125 --foot-pitch -0.5" in data["regenerate"]
     read = configure(PushOffConfig(), load_parameters(path))
     assert read == configure(problem.forward.base, values) and read.H_back == 125.0
     assert read.takeoff_rates["knee"] == -10.0 != PushOffConfig().takeoff_rates["knee"]
+    assert (read.contact_time, read.foot_pitch) == (0.21, -0.5)
 
 
 def test_load_parameters_rejects_other_files(tmp_path):

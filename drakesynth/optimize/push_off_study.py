@@ -208,10 +208,12 @@ def save_parameters(path, result, problem) -> Path:
     """The found parameters (names as in drakesynth.optimize.push_off_problem.configure), the
     touchdown and the start's program values that were not optimised (``fixed``): the file
     alone configures the push-off that was optimised."""
+    from drakesynth.optimize.push_off_problem import configure
     from drakesynth.phases.support import PushOffConfig
 
     power_ref = getattr(problem.forward, "power_ref", None)
     base = problem.forward.base
+    ran = configure(base, result.values)  # a touchdown parameter overrides the base's
     default = program_values(PushOffConfig())
     fixed = {n: v for n, v in program_values(base).items()  # set by the start, not optimised
              if n not in result.values and v != default[n]}  # fmt: skip
@@ -222,9 +224,9 @@ def save_parameters(path, result, problem) -> Path:
         cost=result.cost, solver=result.solver,
         peak_torque_ratio={k: v for k, v in result.peaks.items() if k != POWER_TERM},
         peak_power_ratio=result.peaks.get(POWER_TERM), power_ref_w=power_ref,
-        touchdown={k.partition(".")[2]: v for k, v in touchdown_values(base).items()},
+        touchdown={k.partition(".")[2]: v for k, v in touchdown_values(ran).items()},
         regenerate="python systems/optimize_push_off.py --out <folder>"
-        + touchdown_options(base)
+        + touchdown_options(ran)
         + (f" --power-ref {power_ref:g}" if power_ref is not None else "")
         + "".join(f" --param {spec}" for spec in parameter_specs(
             (p.name, p.lower, p.upper, p.scale) for p in problem.parameters)),
