@@ -22,6 +22,7 @@ import numpy as np
 from drakesynth.optimize.push_off_problem import (
     POWER_TERM,
     SHOWCASE_TAKEOFF,
+    configure,
     program_values,
     push_off_problem,
     takeoff_for_rotations,
@@ -94,7 +95,6 @@ def default_problem(rotations=4.0, v_z=None, cost="peak", parameters=None, max_w
     ``touchdown``: name -> value of ``touchdown.<v_x|v_z|H_back|foot_pitch>``, applied after
     ``start``. ``power_ref`` [W]: the total positive joint power enters the peak cost as its
     ratio to it (push_off_problem)."""
-    from drakesynth.optimize.push_off_problem import configure
     from drakesynth.phases.support import PushOffConfig
 
     targets = takeoff_for_rotations(rotations, v_z)
@@ -123,7 +123,7 @@ def reduced_problem(cost="peak", target=REDUCED_H_BACK, max_wall=120.0):
 
 
 def summary_of(result, problem, extra=None) -> dict:
-    """The numbers of summary.json for a SolveResult."""
+    """The numbers of summary.json for a SolveResult (``touchdown``: the one that ran)."""
     worst = max((abs(e) for e in result.goal_errors.values()), default=None)
     summary = dict(
         study="push-off program optimisation through the synthesis (METHOD.md section 6)",
@@ -142,7 +142,7 @@ def summary_of(result, problem, extra=None) -> dict:
         parameters=result.values, start_parameters=result.start_values,
         bounds={p.name: [p.lower, p.upper] for p in problem.parameters},
         showcase_takeoff=SHOWCASE_TAKEOFF,
-        touchdown=touchdown_values(problem.forward.base),
+        touchdown=touchdown_values(configure(problem.forward.base, result.values)),
         history=[{k: v for k, v in h.items() if k != "u"} for h in result.history],
     )  # fmt: skip
     if result.motion is not None:
@@ -208,7 +208,6 @@ def save_parameters(path, result, problem) -> Path:
     """The found parameters (names as in drakesynth.optimize.push_off_problem.configure), the
     touchdown and the start's program values that were not optimised (``fixed``): the file
     alone configures the push-off that was optimised."""
-    from drakesynth.optimize.push_off_problem import configure
     from drakesynth.phases.support import PushOffConfig
 
     power_ref = getattr(problem.forward, "power_ref", None)
