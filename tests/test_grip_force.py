@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 
-from drakesynth.model.plant import make_plant, set_posture
+from drakesynth.model.plant import HINGES, make_plant, set_posture
 from drakesynth.outputs.record import kinematic_series
 from drakesynth.phases.flight import FlightConfig, simulate_flight
 from drakesynth.phases.grip_force import GripForce, GripProfile, grip_jacobian
@@ -125,5 +125,6 @@ def test_a_flight_with_the_grip_keeps_the_com_parabola_and_its_momentum():
     assert min(np.array(gaps)[inside]) > 0.05  # the hands are off the grip point
     # the pair at two points would turn the body by int (p_WA - p_WB) x f dt, several units
     assert np.ptp(H) < 1e-4 * abs(H[0])
-    tau_grip, tau_free = (np.interp(0.2, r.samples_t, r.samples_tau[:, 8]) for r in runs)
+    k = HINGES.index("thoracic")
+    tau_grip, tau_free = (np.interp(0.2, r.samples_t, r.samples_tau[:, k]) for r in runs)
     assert abs(tau_grip - tau_free) > 20.0

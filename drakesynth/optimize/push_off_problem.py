@@ -204,9 +204,5 @@ def push_off_problem(parameters, targets: dict, base=None, cost="peak", tol=0.00
 
 
 def start_value(base, name: str) -> float:
-    head, _, joint = name.partition(".")
     configure(base, {name: 0.0})  # validates the name
-    if head == "touchdown":
-        return touchdown_values(base)[name]
-    value = getattr(base, head)
-    return float(value.get(joint, 0.0) if joint else value)
+    return {**program_values(base), **touchdown_values(base)}[name]
