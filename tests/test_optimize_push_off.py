@@ -228,8 +228,10 @@ def test_touchdown_options_round_trip_through_a_parameter_file(tmp_path):
     read = push_off_config(path)
     assert (read.v_cm, read.H_back, read.foot_pitch, read.contact_time) == (
         (-4.6, -0.8), 125.0, -0.55, 0.15)  # fmt: skip
-    packaged = push_off_config(SHOWCASE_PUSH_OFF)  # no touchdown in it: the default one
-    assert (packaged.v_cm, packaged.H_back) == (PushOffConfig().v_cm, PushOffConfig().H_back)
+    packaged = push_off_config(SHOWCASE_PUSH_OFF)  # its own touchdown, in the tumbling ranges
+    assert (packaged.v_cm, packaged.H_back) == ((-4.6, -0.8), 125.0) != PushOffConfig().v_cm
+    start = push_off_config(SHOWCASE_PUSH_OFF.with_name("showcase_push_off_start.json"))
+    assert (start.v_cm, start.H_back) == (packaged.v_cm, packaged.H_back)
     with pytest.raises(ValueError, match="need finite VX VZ H with VZ < 0"):
         touchdown_spec((-4.6, 0.8, 125.0))
     with pytest.raises(ValueError, match="the foot pitch must lie in"):

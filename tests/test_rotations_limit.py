@@ -57,11 +57,11 @@ def test_command_line_errors(argv, message, tmp_path, capsys):
 def test_the_touchdown_and_parameters_reach_the_push_off_problem():
     from drakesynth.studies.rotations_limit import LimitConfig, push_off_problem_for
 
-    config = LimitConfig(touchdown={"touchdown.v_x": -4.6, "touchdown.H_back": 125.0},
+    config = LimitConfig(touchdown={"touchdown.v_x": -5.0, "touchdown.H_back": 130.0},
                          params=("touchdown_rates.hip=-4:12:2",))  # fmt: skip
     problem = push_off_problem_for(4.0, config)
     base = problem.forward.base
-    assert base.v_cm == (-4.6, PushOffConfig().v_cm[1]) and base.H_back == 125.0
+    assert base.v_cm == (-5.0, push_off_config().v_cm[1]) and base.H_back == 130.0
     assert base.contact_time == push_off_config().contact_time  # the start file still applies
     names = [p.name for p in problem.parameters]
     assert names[-1] == "touchdown_rates.hip" and len(names) == 11
@@ -70,7 +70,9 @@ def test_the_touchdown_and_parameters_reach_the_push_off_problem():
 def test_the_packaged_push_off_programs_configure_the_push_off():
     data = json.loads(SHOWCASE_PUSH_OFF.read_text())
     cfg = push_off_config()
-    assert cfg == configure(PushOffConfig(), data["parameters"])
+    touchdown = {f"touchdown.{k}": v for k, v in data["touchdown"].items()}
+    assert cfg == configure(PushOffConfig(), {**touchdown, **data["parameters"]})
+    assert (cfg.v_cm, cfg.H_back) == ((-4.6, -0.8), 125.0)
     assert cfg.contact_time == data["parameters"]["contact_time"] != PushOffConfig().contact_time
     assert push_off_config(None) == PushOffConfig()
 

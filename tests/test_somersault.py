@@ -28,17 +28,22 @@ def study(tmp_path_factory):
 def test_four_rotations_and_the_flight_physics(study):
     out, summary = study
     assert summary["rotations"] == pytest.approx(4.0, abs=0.05)
-    # On the dynamics themselves (the flight projects nothing back onto its invariants):
-    # measured 6.9e-7 at the flight's accuracy 1e-6 on the optimised flight programs (4.6e-6
-    # on the hand-set tuck); a wrong sign or factor in a force moves it by order 1.
-    # unprojected, the integration error itself: 8.5e-6 measured at the default accuracy 1e-6
-    # (1.6e-6 at 1e-7), the early flight's fast ankle most of it; a physics error is >= 1e-3
-    # the tumbling ranges are checked and what lies outside is flagged: the assumed touchdown
-    # arrives slower than a gymnast (-3.81 m/s) and the central momentum rises in contact
+    # the touchdown lies inside the published tumbling ranges and the central momentum falls
+    # in contact (the paper's Fig. 7; measured 125 -> 120.6 kg m^2/s), read from the record
     tumbling = summary["tumbling_ranges"]
-    assert not tumbling["checks"]["touchdown_v_x_m_s"]["within"]
-    assert not tumbling["checks"]["H_falls_in_contact"]["within"]
-    assert any(f.startswith("central momentum rises in contact") for f in tumbling["flags"])
+    for check in ("touchdown_v_x_m_s", "touchdown_v_z_m_s", "H_falls_in_contact"):
+        assert tumbling["checks"][check]["within"], check
+    record, _ = read_results(out)
+    support = record.H_back[record.phase_mask("support")]
+    assert support[-1] < support[0] == pytest.approx(125.0)
+    assert summary["H_back_takeoff"] < summary["H_back_touchdown"]
+    # what lies outside is flagged: the take-off's v_z (measured 3.96 m/s against 4-5)
+    outside = [n for n, c in tumbling["checks"].items() if not c["within"]]
+    assert len(tumbling["flags"]) == len(outside)
+    # On the dynamics themselves (the flight projects nothing back onto its invariants):
+    # unprojected, the integration error itself (measured 2.4e-6 at the default accuracy
+    # 1e-6 on the optimised flight programs); a wrong sign or factor in a force moves it by
+    # order 1, a physics error by >= 1e-3
     assert summary["H_rel_change_flight"] <= 2e-5
     # landing by witness, not interpolated: measured 2.9e-5 (25 us of 0.85 s) against the
     # parabola of the take-off state, the flight integrated at accuracy 1e-6
@@ -50,9 +55,8 @@ def test_four_rotations_and_the_flight_physics(study):
     fired = [(f["phase"], f["sign"]) for f in monitor["fired"]]
     assert ("flight", "dead_cycle") not in fired
     # the push-off needs more than the monitor's 20 kW of synthesized-force power (measured
-    # 20.1 kW at t = 0.13 s with the optimised push-off programs, 2.7 x the torque maxima)
+    # 20.03 kW at t = 0.029 s with the optimised push-off programs, 5.8 x the torque maxima)
     assert ("support", "power_bound") in fired
-    record, _ = read_results(out)
     flight = record.phase_mask("flight")
     setup = make_plant(platform=False)
     plant, context = setup.plant, setup.plant.CreateDefaultContext()
@@ -92,13 +96,13 @@ def test_the_flight_flies_the_optimised_programs_within_their_torque_scale(study
     for name in ("knee", "hip", "shoulder", "elbow"):  # the tuck's hinges stay in range
         assert not summary["plausibility"]["angles"][name]["exceeded"], name
     # the required bound on the total positive joint power, met in the flight (its
-    # OCP bounded it at 9 kW on the knots and midpoints; the synthesis peaked at 9.53 kW,
-    # measured), not in the push-off (27.9 kW: reported, see the README)
+    # OCP bounded it at 10 kW; the synthesis peaked at 9.54 kW, measured), not in the
+    # push-off (32.4 kW: reported, see the README)
     limit = json.loads(SHOWCASE_FILE.read_text())["info"]["power_limit_w"]
     by_phase = summary["plausibility"]["power"]["by_phase"]
     assert by_phase["flight"]["peak_total_positive_W"] <= min(1.1 * limit, 10e3), by_phase
     # the flight was optimised with every hinge's rate at the landing within 30 rad/s; the
-    # synthesis lands by its witness 0.3 ms after the OCP's last knot (measured 29.7 rad/s)
+    # synthesis lands by its witness 0.3 ms after the OCP's last knot (measured 28.5 rad/s)
     rates = summary["landing_hinge_rates_rad_s"]
     assert max(abs(r) for r in rates.values()) <= 1.05 * 30.0, rates
 

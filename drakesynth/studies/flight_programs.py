@@ -7,39 +7,28 @@ since take-off) with the take-off state they were found for, they drive the eq. 
 the same flight (``FlightConfig.trajectory``), which then reproduces the optimised motion.
 
 The showcase's file, ``drakesynth/studies/data/showcase_flight.json``, is a flight from the
-packaged push-off's take-off with every hinge in its range, the total positive joint power
-bounded and the hinges' rates at the landing bounded. Its first predecessor (no power bound;
-2.5 x the torque maxima, the lowest scale the continuation solved, in 12 min) is regenerated
-by::
+packaged push-off's take-off (drakesynth.studies.push_off_programs: the touchdown inside the
+tumbling ranges) with every hinge in its range, the total positive joint power bounded and
+every hinge's rate at the landing within 30 rad/s. It was made by three solves, each from the
+previous one's file (the take-off is the packaged push-off's by default; 41 knots)::
 
     python systems/optimize_flight.py --out results/f0 --anatomical-ranges \
-        --torque-scale 1.25 --upright-tolerance 5 --save-programs f0.json
+        --torque-scale 2.5 --upright-tolerance 5 --refinements 0 --save-programs f0.json
+    python systems/optimize_flight.py --out results/f1 --anatomical-ranges \
+        --warm-programs f0.json --torque-scale 3.5 --power-continuation 15000 \
+        --power-limit 10000 --upright-tolerance 5 --landing-rate 30 --save-programs f1.json
+    python systems/optimize_flight.py --out results/f2 --anatomical-ranges \
+        --warm-programs f1.json --continuation --torque-scale 2.0 --power-limit 10000 \
+        --upright-tolerance 5 --landing-rate 30 --save-programs showcase_flight.json
 
-and the file from it by warm-started solves, each from the previous one's file (every one
-``--anatomical-ranges --continuation --warm-programs <previous>.json --save-programs
-<next>.json``, 0.5-4 min each on one core, the power bounded at the knots only when they
-were made)::
-
-    --torque-scale 3.5 --power-limit 20000, then 14000, then 10000
-    --torque-scale 2.5 --power-limit 10000, then 9000
-    --torque-scale 2.5 --power-limit 9000 --range-margin 0.03 --upright-tolerance 7, then 5
-
-then the last step, from that file (the previous showcase flight; 302 iterations, 8 min on
-one core with another solve on the other; synthesis 2.505 x, 9.53 kW with the arch relaxed
-over 0.2 s)::
-
-    --knots 61 --torque-scale 2.5 --power-limit 9000 --range-margin 0.03 \
-        --upright-tolerance 5 --landing-rate 30
-
-(measured: a direct step from f0.json to the previous file solved, but its programs
-synthesised at 14.9 kW between the knots and were not written; 2 x at 9 kW stopped at the
-iteration limit; with the landing rate on 41 knots, power at the knots only and the arch
-relaxed over 0.3 s, the synthesis reached 2.73 x and 9.92 kW). The power steps in one
-command, ``--warm-programs f0.json --continuation 3.5 --torque-scale 2.5 --power-continuation
-20000 14000 10000 --power-limit 9000``, solve every stage and write 3.5 x at 9 kW (synthesis
-9.75 kW), but its 2.5 x solutions synthesised at 13.0 kW (upright 10 deg) and, warm-started
-from the 3.5 x file with the margin, 10.1 kW (7 deg) and 9.92 kW (5 deg): past the 9.9 kW the
-check allowed then (power at the knots only, the arch relaxed over 0.3 s).
+Measured: the first, warm-started from the hand-set tuck, solved 100 ... 3.5 x and stopped
+at IPOPT's iteration limit at 2.5 x, so ``f0.json`` holds 3.5 x (synthesis 3.47 x, 28.4 kW:
+no power bound). The second solved the continuation 100 ... 5 x at the power bounds, then
+3.5 x (6 solves, 288 s with two other solves on the two cores): synthesis 2.07 x (neck),
+9.54 kW. The third (112 iterations, 92 s): synthesis 1.87 x (lumbar), 8.58 kW, landing
+5.4 deg from upright, the foot arch relaxed over 0.2 s. From it, 1.5 x at 8 kW solved at
+the knots but synthesised at 2.17 x (not saved); 1.5 x at 10 kW from the second synthesised
+at 1.65 x but 10.2 kW, past the issue's 10 kW.
 """
 
 from __future__ import annotations
