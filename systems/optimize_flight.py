@@ -30,14 +30,15 @@ from drakesynth.studies.flight_programs_check import save_solution_programs
 
 
 def run(args, meshcat=None, progress=print) -> dict:
-    x0, t0 = takeoff_state(args.takeoff, args.vz, args.H, args.vx, progress)
     goal = FlightGoal(
         rotations=args.rotations,
         horizon=args.horizon,
         landing_tolerance=args.landing_tolerance,
         upright_tolerance_deg=args.upright_tolerance,
         landing_rate=args.landing_rate,
+        tuck=tuple(args.tuck) if args.tuck else None,
     )
+    x0, t0 = takeoff_state(args.takeoff, args.vz, args.H, args.vx, progress)
     config = FlightOcpConfig(
         knots=args.knots,
         cost=args.cost,
@@ -73,6 +74,7 @@ def run(args, meshcat=None, progress=print) -> dict:
             save(sol, plants, dict(solver=config.solver, status=sol.status,
                                    torque_scale=stage.torque_scale, rotations=args.rotations,
                                    note="continuation stage", power_limit_w=stage.power_limit_w,
+                                   tuck=goal.tuck,
                                    peak_torque_ratio_optimised=peak_torque_ratio(
                                        sol.u, list(plants.tau_names))))  # fmt: skip
 
@@ -91,7 +93,8 @@ def run(args, meshcat=None, progress=print) -> dict:
     )  # fmt: skip
     if args.save_programs:  # the flight's programs for the synthesis (the showcase's data file)
         keys = ("solver", "status", "torque_scale", "rotations", "peak_torque_ratio_optimised")
-        save(sol, plants, {**{k: summary[k] for k in keys}, "power_limit_w": args.power_limit})
+        save(sol, plants, {**{k: summary[k] for k in keys}, "power_limit_w": args.power_limit,
+                           "tuck": goal.tuck})  # fmt: skip
     write_flight_study(args.out, study, record, summary, replay=not args.no_replay)
     return summary
 
@@ -108,6 +111,8 @@ def main(argv=None):
                    "(those above --torque-scale; none: solve --torque-scale directly)")  # fmt: skip
     p.add_argument("--solver", choices=("ipopt", "snopt"), default="ipopt")
     p.add_argument("--grip", type=int, nargs=2, metavar=("FIRST", "LAST"), help="grip knots")
+    p.add_argument("--tuck", type=float, nargs=3, metavar=("FIRST", "LAST", "KNEE"),
+                   help="the knee flexed at least KNEE rad over these knots")  # fmt: skip
     p.add_argument(
         "--anatomical-ranges",
         action="store_true",
@@ -172,6 +177,8 @@ def main(argv=None):
         p.error(f"--landing-rate must be a rate >= 0 in rad/s, got {args.landing_rate}")
     if args.horizon is not None and not args.horizon > 0:
         p.error(f"--horizon must be positive, got {args.horizon}")
+    if args.tuck is not None and not args.tuck[1] < args.knots:
+        p.error(f"--tuck ends at knot {args.tuck[1]:g}; the flight has --knots {args.knots}")
     try:
         summary = run(args)
     except (FlightInfeasible, StudyError) as err:  # its inputs explain it: one line, exit 2

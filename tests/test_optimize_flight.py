@@ -157,6 +157,11 @@ def test_script_bad_input_is_one_line_and_exit_2(capsys):
     with pytest.raises(SystemExit) as err:
         main(["--landing-rate", "-2"])
     assert err.value.code == 2 and "--landing-rate must be a rate >= 0" in capsys.readouterr().err
+    for tuck, message in ((["10", "45", "2"], "--tuck ends at knot 45; the flight has --knots 41"),
+                          (["10", "30", "3"], "FlightGoal.tuck must be")):  # fmt: skip
+        with pytest.raises(SystemExit) as err:
+            main(["--vz", "6", "--tuck", *tuck])
+        assert err.value.code == 2 and message in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("grip", [False, True])
@@ -464,3 +469,30 @@ def test_landing_rate_bounds_every_hinge_rate_at_the_landing():
     assert study.check["dynamics_rel_knots"] <= 1e-6
     with pytest.raises(ValueError, match="landing_rate must be a rate >= 0"):
         FlightGoal(landing_rate=-1.0)
+
+
+def test_tuck_raises_the_knee_lower_bound_over_its_knots_only(short_flight):
+    from drakesynth.optimize.flight_ocp import FlightOcp
+
+    x0, run = short_flight
+    plants = make_flight_plants()
+    guess = guess_from_run(plants, run)
+    knee = plants.plant.GetJointByName("knee").position_start()
+    config = FlightOcpConfig(knots=5, anatomical_ranges=True)
+    ocp = FlightOcp(plants, plants.to_flight(x0), FlightGoal(rotations=1, tuck=(1, 3, 1.5)),
+                    config, guess)  # fmt: skip
+    lower = {b.evaluator().get_description(): b.evaluator().lower_bound()
+             for b in ocp.prog.bounding_box_constraints()
+             if b.evaluator().get_description().startswith("joint range@")}  # fmt: skip
+    lo, _ = joint_ranges(plants.plant, anatomical=True)
+    assert [lower[f"joint range@{k}"][knee] for k in range(5)] == [lo[knee], 1.5, 1.5, 1.5,
+                                                                    lo[knee]]  # fmt: skip
+    others = np.arange(len(lo)) != knee
+    np.testing.assert_array_equal(lower["joint range@2"][others], lower["joint range@0"][others])
+    with pytest.raises(ValueError, match="tuck ends at knot 7; the flight has 5"):
+        FlightOcp(plants, plants.to_flight(x0), FlightGoal(rotations=1, tuck=(1, 7, 1.5)),
+                  config, guess)  # fmt: skip
+    with pytest.raises(ValueError, match=r"FlightGoal.tuck must be .* got \(3, 1, 1.5\)"):
+        FlightGoal(tuck=(3, 1, 1.5))
+    with pytest.raises(ValueError, match="FlightGoal.tuck must be"):
+        FlightGoal(tuck=(1, 3, 3.0))

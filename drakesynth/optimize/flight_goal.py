@@ -64,8 +64,21 @@ class FlightGoal:
     # initial guess's pelvis pitch (within the upright tolerance) and muscular posture (within
     # landing_tolerance), and the duration is fixed.
     horizon: float | None = None
+    # (first, last, knee_min): the knee flexed by at least knee_min [rad] at every knot from
+    # first to last, the tuck of a tucked somersault. Free, the power-bounded flights from the
+    # showcase's take-off straightened the knee (-0.1 rad) and held a pike (measured).
+    tuck: tuple | None = None
 
     def __post_init__(self):
+        if self.tuck is not None:
+            first, last, knee_min = self.tuck
+            if not (int(first) == first and int(last) == last and 0 <= first <= last
+                    and math.isfinite(knee_min) and 0.0 < knee_min < 2.6):  # fmt: skip
+                raise ValueError(
+                    "FlightGoal.tuck must be (first knot, last knot, least knee flexion in "
+                    f"(0, 2.6) rad) with first <= last, got {self.tuck}"
+                )
+            self.tuck = (int(first), int(last), float(knee_min))
         if self.landing_rate is not None and not (
             math.isfinite(self.landing_rate) and self.landing_rate >= 0
         ):
