@@ -45,9 +45,10 @@ def test_four_rotations_and_the_flight_physics(study):
     # 1e-6 on the optimised flight programs); a wrong sign or factor in a force moves it by
     # order 1, a physics error by >= 1e-3
     assert summary["H_rel_change_flight"] <= 2e-5
-    # landing by witness, not interpolated: measured 2.9e-5 (25 us of 0.85 s) against the
-    # parabola of the take-off state, the flight integrated at accuracy 1e-6
-    assert summary["flight_time_error_rel"] <= 5e-5
+    # landing by witness, not interpolated: measured 4.7e-5 (42 us of 0.88 s; 2.0e-6 on a
+    # piked flight) against the parabola of the take-off state, the flight integrated at
+    # accuracy 1e-6; a wrong gravity or a landing between samples is off by >= 1e-3
+    assert summary["flight_time_error_rel"] <= 1e-4
     # the showcase ran under the incompatibility monitor: its bounds and what fired are kept;
     # the minimum steps that isolate the landing are the end of the flight, not a dead cycle
     monitor = summary["monitor"]
@@ -95,14 +96,20 @@ def test_the_flight_flies_the_optimised_programs_within_their_torque_scale(study
     assert max(ratios.values()) <= 1.1 * scale, (scale, ratios)
     for name in ("knee", "hip", "shoulder", "elbow"):  # the tuck's hinges stay in range
         assert not summary["plausibility"]["angles"][name]["exceeded"], name
+    # a tucked somersault: knee and hip flexed over the held tuck (optimised with the knee at
+    # >= 2 rad from 0.22 to 0.71 s after take-off; a pike would hold the knee near 0)
+    t_fl = record.t[flight] - record.t[flight][0]
+    held = (t_fl > 0.25) & (t_fl < 0.65)
+    knee, hip = (record.q[flight][held, record.q_names.index(n)] for n in ("knee", "hip"))
+    assert knee.min() >= 1.95 and hip.max() <= -2.0, (knee.min(), hip.max())
     # the required bound on the total positive joint power, met in the flight (its
-    # OCP bounded it at 10 kW; the synthesis peaked at 9.54 kW, measured), not in the
+    # OCP bounded it at 9 kW; the synthesis peaked at 9.58 kW, measured), not in the
     # push-off (32.4 kW: reported, see the README)
     limit = json.loads(SHOWCASE_FILE.read_text())["info"]["power_limit_w"]
     by_phase = summary["plausibility"]["power"]["by_phase"]
     assert by_phase["flight"]["peak_total_positive_W"] <= min(1.1 * limit, 10e3), by_phase
     # the flight was optimised with every hinge's rate at the landing within 30 rad/s; the
-    # synthesis lands by its witness 0.3 ms after the OCP's last knot (measured 28.5 rad/s)
+    # synthesis lands by its witness 0.3 ms after the OCP's last knot (measured 30.0 rad/s)
     rates = summary["landing_hinge_rates_rad_s"]
     assert max(abs(r) for r in rates.values()) <= 1.05 * 30.0, rates
 

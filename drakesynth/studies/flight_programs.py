@@ -6,29 +6,32 @@ programs of the observation space (one :class:`HermiteProgram` per muscular hing
 since take-off) with the take-off state they were found for, they drive the eq. (8) synthesis of
 the same flight (``FlightConfig.trajectory``), which then reproduces the optimised motion.
 
-The showcase's file, ``drakesynth/studies/data/showcase_flight.json``, is a flight from the
-packaged push-off's take-off (drakesynth.studies.push_off_programs: the touchdown inside the
-tumbling ranges) with every hinge in its range, the total positive joint power bounded and
-every hinge's rate at the landing within 30 rad/s. It was made by three solves, each from the
-previous one's file (the take-off is the packaged push-off's by default; 41 knots)::
+The showcase's file, ``drakesynth/studies/data/showcase_flight.json``, is a tucked flight
+from the packaged push-off's take-off (drakesynth.studies.push_off_programs: the touchdown
+inside the tumbling ranges) with every hinge in its range, the knee flexed at least 2 rad
+from knot 10 to 32 (0.22-0.71 s), the total positive joint power bounded and every hinge's
+rate at the landing within 30 rad/s. It was made by three solves, each from the previous
+one's file (the take-off is the packaged push-off's by default; 41 knots)::
 
     python systems/optimize_flight.py --out results/f0 --anatomical-ranges \
         --torque-scale 2.5 --upright-tolerance 5 --refinements 0 --save-programs f0.json
     python systems/optimize_flight.py --out results/f1 --anatomical-ranges \
-        --warm-programs f0.json --torque-scale 3.5 --power-continuation 15000 \
-        --power-limit 10000 --upright-tolerance 5 --landing-rate 30 --save-programs f1.json
+        --warm-programs f0.json --tuck 10 32 2.0 --torque-scale 3.5 \
+        --power-continuation 15000 --power-limit 10000 --upright-tolerance 5 \
+        --landing-rate 30 --save-programs f1.json
     python systems/optimize_flight.py --out results/f2 --anatomical-ranges \
-        --warm-programs f1.json --continuation --torque-scale 2.0 --power-limit 10000 \
-        --upright-tolerance 5 --landing-rate 30 --save-programs showcase_flight.json
+        --range-margin 0.03 --warm-programs f1.json --tuck 10 32 2.0 --continuation \
+        --torque-scale 2.5 --power-limit 9000 --upright-tolerance 5 --landing-rate 30 \
+        --save-programs showcase_flight.json
 
 Measured: the first, warm-started from the hand-set tuck, solved 100 ... 3.5 x and stopped
 at IPOPT's iteration limit at 2.5 x, so ``f0.json`` holds 3.5 x (synthesis 3.47 x, 28.4 kW:
-no power bound). The second solved the continuation 100 ... 5 x at the power bounds, then
-3.5 x (6 solves, 288 s with two other solves on the two cores): synthesis 2.07 x (neck),
-9.54 kW. The third (112 iterations, 92 s): synthesis 1.87 x (lumbar), 8.58 kW, landing
-5.4 deg from upright, the foot arch relaxed over 0.2 s. From it, 1.5 x at 8 kW solved at
-the knots but synthesised at 2.17 x (not saved); 1.5 x at 10 kW from the second synthesised
-at 1.65 x but 10.2 kW, past the issue's 10 kW.
+no power bound). The second solved the continuation 100 ... 5 x at the power bounds (the
+10 x stage's programs synthesised at 12.4 x and were not written), then 3.5 x: 6 solves,
+387 s with another solve on the second core; synthesis 2.92 x, 10.35 kW. The third (218
+iterations, 168 s): synthesis 2.54 x (knee, holding the tuck), 9.58 kW, landing 5.4 deg from
+upright, the foot arch relaxed over 0.15 s. Without ``--tuck`` the same power-bounded solves
+straightened the knee and held a pike (knee -0.1 rad): 2 x synthesised at 1.87 x, 8.6 kW.
 """
 
 from __future__ import annotations
