@@ -30,7 +30,7 @@ matplotlib.use("Agg")
 
 from drakesynth.errors import check_out_dir  # noqa: E402
 from drakesynth.model.torque_limits import peak_torque_ratio  # noqa: E402
-from drakesynth.optimize.flight_ocp import FlightOcpConfig  # noqa: E402
+from drakesynth.optimize.flight_ocp import FlightGoal, FlightOcpConfig  # noqa: E402
 from drakesynth.optimize.push_off_study import (  # noqa: E402
     DEFAULT_PARAMETERS,
     touchdown_spec,
@@ -99,6 +99,8 @@ def main(argv=None):
     parser.add_argument("--knots", type=int, default=LimitConfig.knots)
     parser.add_argument("--grip", type=int, nargs=2, metavar=("FIRST", "LAST"),
                         default=LimitConfig.grip, help="flight knots of the grip")  # fmt: skip
+    parser.add_argument("--tuck", type=float, nargs=3, metavar=("FIRST", "LAST", "KNEE"),
+                        help="knee flexed >= KNEE rad over these flight knots")  # fmt: skip
     parser.add_argument("--touchdown", type=float, nargs=3, metavar=("VX", "VZ", "H"),
                         help="touchdown CoM velocity [m/s] and momentum [kg m^2/s]")  # fmt: skip
     parser.add_argument("--foot-pitch", type=float, default=None, help="touchdown [rad]")
@@ -117,11 +119,17 @@ def main(argv=None):
     if grip and not 0 < grip[0] < grip[1] < args.knots - 1:
         parser.error(f"--grip {grip[0]} {grip[1]}: need 0 < FIRST < LAST < {args.knots - 1}")
     try:
+        tuck = FlightGoal(tuck=tuple(args.tuck)).tuck if args.tuck else None
+    except ValueError as err:
+        parser.error(f"--tuck: {err}")
+    if tuck and not tuck[1] < args.knots:
+        parser.error(f"--tuck ends at knot {tuck[1]}; the flight has --knots {args.knots}")
+    try:
         touchdown = {**touchdown_spec(args.touchdown), **touchdown_spec(None, args.foot_pitch)}
         with_parameters(DEFAULT_PARAMETERS, args.param)
     except ValueError as err:
         parser.error(f"--touchdown/--foot-pitch/--param: {err}")
-    config = LimitConfig(rotations=tuple(args.rotations), start=args.start, grip=grip,
+    config = LimitConfig(rotations=tuple(args.rotations), start=args.start, grip=grip, tuck=tuck,
                          max_evaluations=args.max_evaluations, knots=args.knots,
                          touchdown=touchdown or None, params=tuple(args.param))  # fmt: skip
     if args.tiny:

@@ -60,6 +60,9 @@ class LimitConfig:
     upright_tolerance_deg: float = 5.0
     #: (first, last) knot of the hands' grip on the shins in the flight (None: no grip)
     grip: tuple | None = None
+    #: (first, last, knee_min): the knee flexed at least knee_min [rad] over those flight
+    #: knots (FlightGoal.tuck; None: free, and the flight may pike)
+    tuck: tuple | None = None
     #: the touchdown, as ``touchdown.<v_x|v_z|H_back|foot_pitch>`` -> value, applied after
     #: ``start`` (None: the start file's, else PushOffConfig's)
     touchdown: dict | None = None
@@ -92,7 +95,8 @@ def flight_limit(x0, t0: float, rotations: float, config: LimitConfig, progress=
                           continuation=tuple(scales[:-1]), grip=config.grip,
                           anatomical_ranges=config.anatomical_ranges,
                           refinements=config.refinements)  # fmt: skip
-    goal = FlightGoal(rotations=rotations, upright_tolerance_deg=config.upright_tolerance_deg)
+    goal = FlightGoal(rotations=rotations, upright_tolerance_deg=config.upright_tolerance_deg,
+                      tuck=config.tuck)  # fmt: skip
     begin = time.perf_counter()
     lowest = {}  # the lowest scale's solution, kept if a later stage fails (see run())
 
