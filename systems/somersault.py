@@ -22,7 +22,7 @@ from drakesynth.errors import StudyError, check_out_dir, exit_on_study_error
 from drakesynth.outputs.results import write_results
 from drakesynth.phases.flight import FlightConfig
 from drakesynth.phases.support import PushOffConfig
-from drakesynth.studies.flight_programs import read_programs
+from drakesynth.studies.flight_programs import SHOWCASE_GRIP_FILE, read_programs
 from drakesynth.studies.push_off_programs import push_off_config
 from drakesynth.studies.somersault import SomersaultConfig, run_somersault
 from drakesynth.studies.somersault_report import report
@@ -86,6 +86,8 @@ def main(argv=None):
     parser.add_argument("--flight-programs", type=Path, default=None, metavar="FILE",
                         help="flight programs (optimize_flight.py --save-programs) to fly; "
                         "default the packaged showcase_flight.json")  # fmt: skip
+    parser.add_argument("--grip", action="store_true", help="fly the packaged flight that "
+                        "holds the tuck with the hands on the shins")  # fmt: skip
     parser.add_argument("--push-off-programs", type=Path, default=None, metavar="FILE",
                         help="push-off programs (optimize_push_off.py's push_off_parameters"
                         ".json) and their touchdown; default the packaged ones")  # fmt: skip
@@ -113,6 +115,10 @@ def main(argv=None):
         flight = FlightConfig(rotations=args.rotations)
     except ValueError as err:
         parser.error(str(err))
+    if args.grip:
+        if args.flight_programs is not None:
+            parser.error("--grip flies the packaged grip flight: give it or --flight-programs")
+        args.flight_programs = SHOWCASE_GRIP_FILE
     if args.flight_programs is not None:
         try:
             read_programs(args.flight_programs)

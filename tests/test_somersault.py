@@ -153,6 +153,33 @@ def test_the_biomechanists_targets_on_the_written_outputs(study):
     np.testing.assert_allclose(list(summary["landing_hinge_rates_rad_s"].values()), v_land)
 
 
+def test_the_grip_flight_holds_the_tuck_with_the_hands_on_the_shins(tmp_path):
+    """--grip: the packaged grip flight from the same take-off. The grip force is internal
+    (a pair on hand and shin), so the central momentum stays constant on the dynamics
+    themselves; it is reported, written and plotted, zero outside the grip, and the flight
+    lands its four tucked rotations upright within the issue's 10 kW."""
+    from drakesynth.studies.flight_programs import SHOWCASE_GRIP_FILE
+
+    out = tmp_path / "grip"
+    summary = run(out, progress=None, flight_programs=SHOWCASE_GRIP_FILE)
+    assert summary["flight_programs"] == "optimised (showcase_flight_grip.json)"
+    assert summary["rotations"] == pytest.approx(4.0, abs=0.05)
+    assert abs(summary["pelvis_pitch_landing_deg"]) <= 10.0  # measured 7.9
+    assert summary["H_rel_change_flight"] <= 2e-5  # measured 9.0e-7, nothing projected
+    grip = summary["grip"]
+    assert grip["held_s"] >= 0.4 and 300.0 <= grip["peak_force_N"] <= 1500.0  # 0.50 s, 1038 N
+    with np.load(out / "motion.npz", allow_pickle=False) as z:
+        force = np.linalg.norm(z["grip_force"], axis=1)
+        flight = z["phase"] == "flight"
+        assert not force[~flight].any() and force[flight].max() == pytest.approx(
+            grip["peak_force_N"])  # fmt: skip
+        t = z["t"] - z["t"][flight][0]
+        assert force[flight & (t > 0.3) & (t < 0.6)].min() > 100.0  # held through the tuck
+    assert (out / "figures" / "fig11_grip_force.png").stat().st_size > 1000
+    power = summary["plausibility"]["power"]["by_phase"]["flight"]["peak_total_positive_W"]
+    assert power <= 10e3  # measured 9.38 kW
+
+
 def test_every_output_exists_parses_and_agrees(study):
     out, summary = study
     for name in ("motion.csv", "motion.npz", "kinematics.mot", "summary.json", "replay.html"):
@@ -193,6 +220,13 @@ def test_command_line_errors(argv, message, capsys):
         main(argv)
     assert exit_info.value.code != 0
     assert message in capsys.readouterr().err
+
+
+def test_grip_and_flight_programs_together_exit_2(capsys, tmp_path):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--grip", "--flight-programs", "x.json", "--out", str(tmp_path / "x")])
+    assert exit_info.value.code == 2
+    assert "give it or --flight-programs" in capsys.readouterr().err
 
 
 def test_flight_programs_that_are_not_a_file_of_programs_exit_2(capsys, tmp_path):

@@ -32,6 +32,22 @@ no power bound). The second solved the continuation 100 ... 5 x at the power bou
 iterations, 168 s): synthesis 2.54 x (knee, holding the tuck), 9.58 kW, landing 5.4 deg from
 upright, the foot arch relaxed over 0.15 s. Without ``--tuck`` the same power-bounded solves
 straightened the knee and held a pike (knee -0.1 rad): 2 x synthesised at 1.87 x, 8.6 kW.
+
+``showcase_flight_grip.json`` (``python systems/somersault.py --grip``) is the same tuck held
+with the hands on the shins over knots 10-32 (the grip force a decision variable of the OCP,
+applied by the synthesis as a known internal force, drakesynth.phases.grip_force), found
+from ``f0.json`` by::
+
+    python systems/optimize_flight.py --out results/g --anatomical-ranges \
+        --range-margin 0.03 --warm-programs f0.json --tuck 10 32 2.0 --grip 10 32 \
+        --continuation 100 --torque-scale 10 --power-continuation 15000 \
+        --power-limit 10000 --upright-tolerance 5 --landing-rate 30 \
+        --save-programs showcase_flight_grip.json
+
+(10 x stopped at the iteration limit, then solved after 31.6 x: synthesis 3.43 x, 9.38 kW,
+the grip up to 1038 N for 0.50 s). Lower scales failed: from it 7 x synthesised at 5.25 x,
+5 x and 5.9 x stopped at the iteration limit, and 3.5 x solved at the knots (2.19 x) but
+synthesised at 3.23 x and 17.7 kW (not saved).
 """
 
 from __future__ import annotations
@@ -53,6 +69,8 @@ FORMAT = "drakesynth flight programs v1"
 #: 1.63 / 1.33 / 1.15 / 1.00 x its maximum with 0.05 / 0.1 / 0.2 / 0.3 s (hip 1.02 at 0.3 s).
 ARCH_RELAX = 0.3
 SHOWCASE_FILE = Path(__file__).parent / "data" / "showcase_flight.json"
+#: the showcase's flight with the hands gripping the shins over the tuck
+SHOWCASE_GRIP_FILE = SHOWCASE_FILE.with_name("showcase_flight_grip.json")
 
 
 def programs_from_knots(names, t, q, v, a) -> dict:
