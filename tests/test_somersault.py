@@ -41,7 +41,7 @@ def test_four_rotations_and_the_flight_physics(study):
     outside = [n for n, c in tumbling["checks"].items() if not c["within"]]
     assert len(tumbling["flags"]) == len(outside)
     # On the dynamics themselves (the flight projects nothing back onto its invariants):
-    # unprojected, the integration error itself (measured 2.4e-6 at the default accuracy
+    # unprojected, the integration error itself (measured 1.6e-6 at the default accuracy
     # 1e-6 on the optimised flight programs); a wrong sign or factor in a force moves it by
     # order 1, a physics error by >= 1e-3
     assert summary["H_rel_change_flight"] <= 2e-5
