@@ -86,6 +86,17 @@ class FlightGoal:
                 f"FlightGoal.landing_rate must be a rate >= 0 in rad/s, got {self.landing_rate}"
             )
 
+    def tucked_lower(self, lo_q, knee: int, knots: int):
+        """The lower position bounds ``lo_q`` with the knee's (index ``knee``) raised to the
+        tuck's least flexion (``lo_q`` itself without a tuck)."""
+        if self.tuck is None:
+            return lo_q
+        if self.tuck[1] >= knots:
+            raise ValueError(f"FlightGoal.tuck ends at knot {self.tuck[1]}; the flight has {knots}")
+        out = np.array(lo_q, dtype=float)
+        out[knee] = max(out[knee], self.tuck[2])
+        return out
+
 
 @dataclass
 class FlightOcpConfig:

@@ -195,18 +195,6 @@ class FlightOcp(FlightOcpSolve):
         """Midpoint rows kept: all but the base's x, z kinematic and x, z, pitch dynamic rows."""
         return rows_without_base(self.plants.plant)
 
-    def _tucked_lower(self, lo_q, knots):
-        """The lower position bounds with the knee's raised to the goal's tuck."""
-        if self.goal.tuck is None:
-            return lo_q
-        first, last, knee_min = self.goal.tuck
-        if last >= knots:
-            raise ValueError(f"FlightGoal.tuck ends at knot {last}; the flight has {knots}")
-        out = lo_q.copy()
-        knee = self.plants.plant.GetJointByName("knee").position_start()
-        out[knee] = max(out[knee], knee_min)
-        return out
-
     def _bounds(self, x0, nq):
         plant, goal, config, prog = self.plants.plant, self.goal, self.config, self.prog
         N = config.knots
@@ -223,7 +211,7 @@ class FlightOcp(FlightOcpSolve):
         lo_q, hi_q = np.minimum(lo_q, x0[:nq]), np.maximum(hi_q, x0[:nq])
         lo, hi = torque_bounds(self.plants.tau_names)
         self.lower, self.upper = lo * config.torque_scale, hi * config.torque_scale
-        tucked = self._tucked_lower(lo_q, N)
+        tucked = goal.tucked_lower(lo_q, plant.GetJointByName("knee").position_start(), N)
         for k in range(N):
             lo_k = tucked if goal.tuck and goal.tuck[0] <= k <= goal.tuck[1] else lo_q
             prog.AddBoundingBoxConstraint(lo_k, hi_q, self.q[k]).evaluator().set_description(
