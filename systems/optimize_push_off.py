@@ -27,6 +27,7 @@ matplotlib.use("Agg")
 
 from drakesynth.errors import StudyError, check_out_dir, exit_on_study_error  # noqa: E402
 from drakesynth.optimize.program_solvers import (  # noqa: E402
+    SOLVERS,
     best_result,
     multi_start,
     random_starts,
@@ -95,7 +96,7 @@ def main(argv=None):
     parser.add_argument("--rotations", type=float, default=4.0, help="backward rotations")
     parser.add_argument("--v-z", type=float, default=None, help="take-off v_z [m/s]")
     parser.add_argument("--cost", choices=("peak", "effort"), default="peak")
-    parser.add_argument("--solver", choices=("slsqp", "snopt", "ipopt"), default="slsqp")
+    parser.add_argument("--solver", choices=SOLVERS, default="slsqp")
     parser.add_argument("--starts", type=int, default=1, help="multi-start points")
     parser.add_argument("--workers", type=int, default=1, help="Dask processes for the starts")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler address for the starts")

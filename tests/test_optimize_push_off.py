@@ -36,7 +36,7 @@ def toy_problem(target=2.0, cost="peak"):
     return ProgramProblem(params, [Goal("sum", target, 1e-3)], toy_forward, ("j1", "j2"), cost)
 
 
-@pytest.mark.parametrize("solver", ["slsqp", "snopt", "ipopt"])
+@pytest.mark.parametrize("solver", ["slsqp", "cobyqa", "snopt", "ipopt"])
 def test_min_max_ratio_analytic(solver):
     """min max(a, b) s.t. a + b = 2 (within 0.1 %): a = b = 1, peak 1."""
     res = solve(toy_problem(), solver=solver)
@@ -54,13 +54,14 @@ def test_effort_cost_analytic():
     assert res.values["b"] == pytest.approx(2 / 3, rel=0.02)
 
 
-@pytest.mark.parametrize("solver", ["slsqp", "snopt"])
+@pytest.mark.parametrize("solver", ["slsqp", "cobyqa", "snopt"])
 def test_unreachable_goal_is_reported(solver):
     """a + b = 20 needs a > 1.6, where the forward model fails: reported, no crash, no NaN."""
     res = solve(toy_problem(target=20.0), solver=solver, max_iterations=15, max_evaluations=60)
     assert not res.target_reached and not res.success
     assert res.violated == ["sum"]
-    assert res.failures > 0
+    if solver != "cobyqa":  # COBYQA's models stay where it can synthesise (measured)
+        assert res.failures > 0
     assert all(math.isfinite(v) for v in res.values.values())
     assert res.values["a"] <= 1.6 + 1e-9
 
@@ -180,6 +181,7 @@ def test_power_reference_joins_the_peak_cost_terms():
 
 
 def test_configure_sets_named_program_parameters():
+    from drakesynth.phases.push_off import push_off_programs
     from drakesynth.phases.support import PushOffConfig
 
     base = PushOffConfig()
@@ -191,6 +193,9 @@ def test_configure_sets_named_program_parameters():
     with pytest.raises(ValueError, match="unknown push-off parameter"):
         configure(base, {"mode": 1.0})
     assert set(MUSCLE_JOINTS) <= set(cfg.takeoff_posture)
+    cfg = configure(base, {"touchdown_posture.hip": -0.4})
+    assert cfg.touchdown_posture["hip"] == -0.4 and base.touchdown_posture["hip"] != -0.4
+    assert push_off_programs(cfg)["hip"](0.0)[0] == pytest.approx(-0.4)  # its first knot
 
 
 def test_configure_sets_the_touchdown_and_reads_it_back():
@@ -230,6 +235,8 @@ def test_touchdown_options_round_trip_through_a_parameter_file(tmp_path):
         (-4.6, -0.8), 125.0, -0.55, 0.15)  # fmt: skip
     packaged = push_off_config(SHOWCASE_PUSH_OFF)  # its own touchdown, in the tumbling ranges
     assert (packaged.v_cm, packaged.H_back) == ((-4.6, -0.8), 125.0) != PushOffConfig().v_cm
+    record = json.loads(SHOWCASE_PUSH_OFF.read_text())["touchdown"]  # the touchdown that runs
+    assert packaged.foot_pitch == record["foot_pitch"]
     start = push_off_config(SHOWCASE_PUSH_OFF.with_name("showcase_push_off_start.json"))
     assert (start.v_cm, start.H_back) == (packaged.v_cm, packaged.H_back)
     with pytest.raises(ValueError, match="need finite VX VZ H with VZ < 0"):
@@ -266,6 +273,11 @@ def test_a_parameter_file_alone_configures_the_optimised_push_off(tmp_path):
 
 def test_load_parameters_rejects_other_files(tmp_path):
     bad = tmp_path / "p.json"
+    bad.write_text(json.dumps({"format": "drakesynth push-off parameters v1",
+                               "parameters": {"touchdown.foot_pitch": -0.4},
+                               "touchdown": {"foot_pitch": -0.55}}))  # fmt: skip
+    with pytest.raises(ValueError, match="touchdown.foot_pitch = -0.4 contradicts the touchdown"):
+        load_parameters(bad)
     bad.write_text(json.dumps({"parameters": {"a": 1.0}}))
     with pytest.raises(ValueError, match="is not a 'drakesynth push-off parameters v1' file"):
         load_parameters(bad)

@@ -29,6 +29,8 @@ import numpy as np
 
 from drakesynth.optimize.program_problem import BudgetExhausted, Evaluator, ProgramProblem
 
+SOLVERS = ("slsqp", "cobyqa", "snopt", "ipopt")
+
 
 @dataclass
 class SolveResult:
@@ -67,8 +69,8 @@ def solve(problem: ProgramProblem, u0=None, solver="slsqp", max_iterations=30, t
     the objective, so that the first quasi-Newton steps (unit Hessian in the scaled
     variables) ask for a cost decrease of about cost_scale rather than 1.
     """
-    if solver not in ("slsqp", "snopt", "ipopt"):
-        raise ValueError(f"solver must be 'slsqp', 'snopt' or 'ipopt', got {solver!r}")
+    if solver not in SOLVERS:
+        raise ValueError(f"solver must be one of {list(SOLVERS)}, got {solver!r}")
     ev = Evaluator(problem, fd_step, progress, max_evaluations + 1)
     ev.cost_scale = cost_scale
     u0 = np.zeros(len(problem.parameters)) if u0 is None else np.asarray(u0, float)
@@ -80,7 +82,7 @@ def solve(problem: ProgramProblem, u0=None, solver="slsqp", max_iterations=30, t
     peak = problem.cost == "peak"
     s0 = max(first.soft_peaks.values()) if (peak and first.ok) else problem.penalty
     z0 = np.append(u0, s0) if peak else u0
-    run = _slsqp if solver == "slsqp" else _drake
+    run = {"slsqp": _slsqp, "cobyqa": _cobyqa}.get(solver, _drake)
     try:
         z, status, converged, iterations = run(ev, z0, solver, max_iterations, tol)
         u = z[:-1] if peak else z
@@ -150,6 +152,32 @@ def _slsqp(ev, z0, solver, max_iterations, tol):
                           jac=lambda z: _rows_jacobian(ev, z))],
         options=dict(maxiter=max_iterations, ftol=tol),
         callback=lambda z: ev.record_iterate(z[:-1] if peak else z),
+    )  # fmt: skip
+    return res.x, f"{res.status}: {res.message}", bool(res.success), int(res.nit)
+
+
+def _cobyqa(ev, z0, solver, max_iterations, tol, radius=0.5):
+    """COBYQA on z: ``radius`` the first trust region in scaled units (0.5 = half of each
+    parameter's scale), ``tol`` the last; ``max_iterations`` bounds its iterations, after
+    the 2 n + 1 points of its first model (the Evaluator's budget bounds the syntheses)."""
+    from scipy.optimize import Bounds, NonlinearConstraint, minimize
+
+    lo, hi = _bounds_z(ev, z0.size)
+    peak = ev.problem.cost == "peak"
+    seen = set()
+
+    def objective(z):
+        u = z[:-1] if peak else z
+        key = tuple(np.round(u, 12))
+        if key not in seen:  # every new synthesis is an iterate (best kept on a budget stop)
+            seen.add(key)
+            ev.record_iterate(u)
+        return _objective(ev, z)
+
+    res = minimize(
+        objective, np.clip(z0, lo, hi), method="COBYQA", bounds=Bounds(lo, hi),
+        constraints=[NonlinearConstraint(lambda z: _split(ev, z)[2], 0.0, np.inf)],
+        options=dict(maxiter=max_iterations, initial_tr_radius=radius, final_tr_radius=tol),
     )  # fmt: skip
     return res.x, f"{res.status}: {res.message}", bool(res.success), int(res.nit)
 

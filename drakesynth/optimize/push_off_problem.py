@@ -5,7 +5,8 @@ Parameter names address the push-off configuration (drakesynth.phases.support.Pu
 ``"contact_time"``, ``"crouch_fraction"``, ``"hold_time"`` (the knot times), or
 ``"crouch_posture.knee"``, ``"takeoff_posture.hip"``, ``"takeoff_rates.ankle"``,
 ``"crouch_rates.shoulder"``, ``"touchdown_rates.knee"`` (knot values and knot rates of one
-hinge's span chain).
+hinge's span chain); ``"touchdown_posture.hip"`` sets the touchdown's hinge angle, which is
+also the first knot of that hinge's chain.
 
 The goal quantities at take-off (the first sample without contact force):
 - ``H_back``: central angular momentum, backward positive [kg m^2/s] (constant in flight);
@@ -40,6 +41,7 @@ from drakesynth.outputs.plausibility import total_positive_power
 
 G = 9.81
 DICT_FIELDS = (
+    "touchdown_posture",
     "crouch_posture",
     "crouch_rates",
     "takeoff_posture",

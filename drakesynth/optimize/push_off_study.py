@@ -281,6 +281,10 @@ def load_parameters(path) -> dict:
         raise ValueError(f"{path}: 'touchdown' and 'fixed' must map names to numbers")
     values = {str(k): float(v) for k, v in fixed.items()}
     values.update({f"touchdown.{k}": float(v) for k, v in touchdown.items()})
+    for name, value in data["parameters"].items():  # the touchdown that ran, recorded once
+        if name in values and name.startswith("touchdown.") and values[name] != float(value):
+            raise ValueError(f"{path}: parameter {name} = {value} contradicts the touchdown "
+                             f"record's {values[name]}; make them equal")  # fmt: skip
     values.update({str(k): float(v) for k, v in data["parameters"].items()})
     if not all(np.isfinite(list(values.values()))):
         raise ValueError(f"{path} holds non-finite parameter values")

@@ -25,7 +25,8 @@ rates of knee, hip and ankle, the crouch knee and hip, the take-off ankle and kn
 pitch). From there the previous showcase's programs (found from the slower touchdown
 (-3.81, -0.5) m/s, H 49.4, whose momentum rose in contact) hit the platform at 12.6 body
 weights and took off after 0.08 s. ``--start drakesynth/studies/data/showcase_push_off.json``
-with the same options continues from the packaged file. Measured from the same start with the
+with the same options but no ``--foot-pitch`` continues from the packaged file (its foot pitch
+is one of its parameters; ``--foot-pitch`` would override it). Measured from the same start with the
 take-off v_z raised to 4.12 m/s (``--v-z 4.12``, 251 syntheses): 5.98 at best. The flight
 programs of its take-off are ``showcase_flight.json`` (drakesynth.studies.flight_programs says
 how they were made).
