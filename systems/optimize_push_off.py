@@ -32,13 +32,12 @@ from drakesynth.optimize.program_solvers import (  # noqa: E402
     multi_start,
     random_starts,
 )
+from drakesynth.optimize.push_off_files import load_parameters, touchdown_spec  # noqa: E402
 from drakesynth.optimize.push_off_study import (  # noqa: E402
     DEFAULT_PARAMETERS,
     default_problem,
-    load_parameters,
     reduced_problem,
     summary_of,
-    touchdown_spec,
     with_parameters,
     write_study,
 )

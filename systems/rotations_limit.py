@@ -31,11 +31,8 @@ matplotlib.use("Agg")
 from drakesynth.errors import check_out_dir  # noqa: E402
 from drakesynth.model.torque_limits import peak_torque_ratio  # noqa: E402
 from drakesynth.optimize.flight_ocp import FlightGoal, FlightOcpConfig  # noqa: E402
-from drakesynth.optimize.push_off_study import (  # noqa: E402
-    DEFAULT_PARAMETERS,
-    touchdown_spec,
-    with_parameters,
-)
+from drakesynth.optimize.push_off_files import load_bounds, touchdown_spec  # noqa: E402
+from drakesynth.optimize.push_off_study import DEFAULT_PARAMETERS, with_parameters  # noqa: E402
 from drakesynth.outputs.results import replace_dir  # noqa: E402
 from drakesynth.outputs.results_files import summary_json  # noqa: E402
 from drakesynth.studies.flight_programs_check import save_solution_programs  # noqa: E402
@@ -124,6 +121,10 @@ def main(argv=None):
         parser.error(f"--tuck: {err}")
     if tuck and not tuck[1] < args.knots:
         parser.error(f"--tuck ends at knot {tuck[1]}; the flight has --knots {args.knots}")
+    try:
+        load_bounds(args.start) if args.start is not None and not args.tiny else None
+    except ValueError as err:
+        parser.error(f"--start: {err}")
     try:
         touchdown = {**touchdown_spec(args.touchdown), **touchdown_spec(None, args.foot_pitch)}
         with_parameters(DEFAULT_PARAMETERS, args.param)

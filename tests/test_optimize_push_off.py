@@ -12,13 +12,13 @@ import pytest
 from drakesynth.model.plant import MUSCLE_JOINTS
 from drakesynth.optimize.program_problem import Goal, Outcome, Parameter, ProgramProblem, soft_peak
 from drakesynth.optimize.program_solvers import multi_start, random_starts, solve
+from drakesynth.optimize.push_off_files import load_bounds, load_parameters
 from drakesynth.optimize.push_off_problem import (
     G,
     configure,
     takeoff_for_rotations,
     takeoff_outcome,
 )
-from drakesynth.optimize.push_off_study import load_parameters
 
 
 # ---------------------------------------------------------------- the solvers on analytic problems
@@ -216,7 +216,8 @@ def test_configure_sets_the_touchdown_and_reads_it_back():
 
 
 def test_touchdown_options_round_trip_through_a_parameter_file(tmp_path):
-    from drakesynth.optimize.push_off_study import touchdown_options, touchdown_spec
+    from drakesynth.optimize.push_off_files import touchdown_spec
+    from drakesynth.optimize.push_off_study import touchdown_options
     from drakesynth.phases.support import PushOffConfig
     from drakesynth.studies.push_off_programs import SHOWCASE_PUSH_OFF, push_off_config
 
@@ -263,6 +264,8 @@ def test_a_parameter_file_alone_configures_the_optimised_push_off(tmp_path):
     path = save_parameters(tmp_path / "p.json", result, problem)
     data = json.loads(path.read_text())
     assert data["fixed"] == {"takeoff_rates.knee": -10.0}  # contact_time is a parameter
+    assert load_bounds(path) == [("contact_time", 0.1, 0.3, 0.02),
+                                 ("touchdown.foot_pitch", -0.7, -0.2, 0.1)]  # fmt: skip
     assert data["touchdown"]["foot_pitch"] == -0.5 and data["touchdown"]["H_back"] == 125.0
     assert "--touchdown -3.81 -0.5 125 --foot-pitch -0.5" in data["regenerate"]
     read = configure(PushOffConfig(), load_parameters(path))
@@ -281,6 +284,14 @@ def test_load_parameters_rejects_other_files(tmp_path):
     bad.write_text(json.dumps({"parameters": {"a": 1.0}}))
     with pytest.raises(ValueError, match="is not a 'drakesynth push-off parameters v1' file"):
         load_parameters(bad)
+    bad.write_text(json.dumps({"format": "drakesynth push-off parameters v1",
+                               "parameters": {"contact_time": 0.2},
+                               "bounds": {"contact_time": [0.1, 0.3]}}))  # fmt: skip
+    with pytest.raises(ValueError, match="bounds of contact_time must be"):
+        load_bounds(bad)
+    bad.write_text(json.dumps({"format": "drakesynth push-off parameters v1",
+                               "parameters": {"contact_time": 0.2}}))  # fmt: skip
+    assert load_bounds(bad) is None  # a file from before the bounds were recorded
 
 
 def test_with_parameters_rebounds_or_adds_and_specs_round_trip():

@@ -46,10 +46,17 @@ def test_the_figure_draws_push_off_flight_and_their_larger():
      (["--max-evaluations", "0"], "--max-evaluations must be >= 1"),
      (["--touchdown", "-4.6", "0.8", "125"], "--touchdown/--foot-pitch/--param: need finite"),
      (["--param", "knee=0:1:1"], "unknown push-off parameter 'knee'"),
+     (["--start", "BADBOUNDS"], "bounds"),
      (["--tuck", "10", "50", "2"], "--tuck ends at knot 50; the flight has --knots 41"),
      (["--tuck", "10", "30", "2.7"], "--tuck: FlightGoal.tuck must be")],
 )  # fmt: skip
 def test_command_line_errors(argv, message, tmp_path, capsys):
+    if "BADBOUNDS" in argv:  # a parameter file whose bounds entry is not [lower, upper, scale]
+        data = json.loads(SHOWCASE_PUSH_OFF.read_text())
+        data["bounds"]["contact_time"] = [0.2, 0.1, 0.02]
+        argv[argv.index("BADBOUNDS")] = str(tmp_path / "bad.json")
+        (tmp_path / "bad.json").write_text(json.dumps(data))
+        message = "bad.json: bounds of contact_time must be [lower <= upper, scale > 0]"
     with pytest.raises(SystemExit) as info:
         main(argv + ["--out", str(tmp_path / "out")])
     assert info.value.code == 2
@@ -60,13 +67,17 @@ def test_the_touchdown_and_parameters_reach_the_push_off_problem():
     from drakesynth.studies.rotations_limit import LimitConfig, push_off_problem_for
 
     config = LimitConfig(touchdown={"touchdown.v_x": -5.0, "touchdown.H_back": 130.0},
-                         params=("touchdown_rates.hip=-4:12:2",))  # fmt: skip
+                         params=("touchdown_rates.hip=-4:16:2",))  # fmt: skip
     problem = push_off_problem_for(4.0, config)
     base = problem.forward.base
     assert base.v_cm == (-5.0, push_off_config().v_cm[1]) and base.H_back == 130.0
     assert base.contact_time == push_off_config().contact_time  # the start file still applies
-    names = [p.name for p in problem.parameters]
-    assert names[-1] == "touchdown_rates.hip" and len(names) == 11
+    # the search runs within the bounds the start file records, --param re-bounding one:
+    recorded = json.loads(SHOWCASE_PUSH_OFF.read_text())["bounds"]
+    params = {p.name: p for p in problem.parameters}
+    assert set(params) == set(recorded) and params["touchdown_rates.hip"].upper == 16.0
+    ct = params["contact_time"]  # 0.153 s: below DEFAULT_PARAMETERS' 0.17, not clipped
+    assert (ct.lower, ct.start) == (0.1, push_off_config().contact_time) and ct.start < 0.17
 
 
 def test_the_packaged_push_off_programs_configure_the_push_off():

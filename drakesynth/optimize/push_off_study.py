@@ -4,7 +4,8 @@ summary, its output folder and the found parameters as a small JSON data file.
 Output folder (written whole or not at all): the optimised push-off in the main job's layout
 (``motion.csv``, ``motion.npz``, ``kinematics.mot``, ``summary.json``, ``figures/``,
 ``replay.html``; drakesynth.outputs.results), plus ``push_off_parameters.json`` (the found
-parameters, :func:`load_parameters`), ``start/`` (the start programs' motion files) and
+parameters and their bounds, drakesynth.optimize.push_off_files), ``start/`` (the start
+programs' motion files) and
 ``figures/opt_torques_vs_maxima``, ``figures/opt_cost_history``,
 ``start/figures/fig6_stick_sequence`` (the start's stick figures).
 """
@@ -19,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drakesynth.optimize.push_off_files import PARAMETERS_FORMAT
 from drakesynth.optimize.push_off_problem import (
     POWER_TERM,
     SHOWCASE_TAKEOFF,
@@ -54,7 +56,6 @@ DEFAULT_PARAMETERS = [
     ("takeoff_rates.shoulder", 0.0, 8.0, 2.0),
     ("takeoff_rates.lumbar", 0.0, 3.0, 1.0),
 ]
-PARAMETERS_FORMAT = "drakesynth push-off parameters v1"
 
 
 def with_parameters(parameters, specs) -> list:
@@ -90,8 +91,9 @@ def default_problem(rotations=4.0, v_z=None, cost="peak", parameters=None, max_w
     """From the showcase's touchdown: the take-off the flight needs for ``rotations``, each
     goal to ``tol`` (relative; 1 %: a first run at 0.5 % had SLSQP's iterates at -1.0 %
     on H_back while the cost fell, so within its budget only the start met the band).
-    ``start``: parameter name -> value to start from (e.g. :func:`load_parameters` of an
-    earlier run, its touchdown included); default the showcase's PushOffConfig().
+    ``start``: parameter name -> value to start from (e.g. ``load_parameters`` of
+    an earlier run's file, drakesynth.optimize.push_off_files, its touchdown included);
+    default the showcase's PushOffConfig().
     ``touchdown``: name -> value of ``touchdown.<v_x|v_z|H_back|foot_pitch>``, applied after
     ``start``. ``power_ref`` [W]: the total positive joint power enters the peak cost as its
     ratio to it (push_off_problem)."""
@@ -218,6 +220,7 @@ def save_parameters(path, result, problem) -> Path:
              if n not in result.values and v != default[n]}  # fmt: skip
     data = dict(
         format=PARAMETERS_FORMAT, parameters=result.values, fixed=fixed,
+        bounds={p.name: [p.lower, p.upper, p.scale] for p in problem.parameters},
         target_reached=result.target_reached,
         goals={g.name: g.target for g in problem.goals}, cost_kind=problem.cost,
         cost=result.cost, solver=result.solver,
@@ -234,23 +237,6 @@ def save_parameters(path, result, problem) -> Path:
     return Path(path)
 
 
-def touchdown_spec(touchdown=None, foot_pitch=None) -> dict:
-    """``configure`` names -> values of a touchdown given as (v_x, v_z, H_back) [m/s, m/s,
-    kg m^2/s] and a foot pitch [rad] (either None: the default's). Raises ValueError naming
-    the bad value: a touchdown descends (v_z < 0) and every value is finite."""
-    out = {}
-    if touchdown is not None:
-        v_x, v_z, H = (float(x) for x in touchdown)
-        if not (np.isfinite([v_x, v_z, H]).all() and v_z < 0):
-            raise ValueError(f"need finite VX VZ H with VZ < 0 (a descent), got {v_x} {v_z} {H}")
-        out.update({"touchdown.v_x": v_x, "touchdown.v_z": v_z, "touchdown.H_back": H})
-    if foot_pitch is not None:
-        if not (np.isfinite(foot_pitch) and -0.9 <= foot_pitch <= 0.3):
-            raise ValueError(f"the foot pitch must lie in [-0.9, 0.3] rad, got {foot_pitch}")
-        out["touchdown.foot_pitch"] = float(foot_pitch)
-    return out
-
-
 def touchdown_options(cfg) -> str:
     """The optimize_push_off.py options that set the touchdown of ``cfg`` ("" for the
     default touchdown)."""
@@ -264,28 +250,3 @@ def touchdown_options(cfg) -> str:
     if here["touchdown.foot_pitch"] != default["touchdown.foot_pitch"]:
         out += f" --foot-pitch {here['touchdown.foot_pitch']:g}"
     return out
-
-
-def load_parameters(path) -> dict:
-    """Parameter name -> value from a push_off_parameters.json, its fixed program values and
-    touchdown included (names ``touchdown.<v_x|v_z|H_back|foot_pitch>``; a file without one
-    ran from the default touchdown); apply them with ``configure(PushOffConfig(), values)``."""
-    try:
-        data = json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise ValueError(f"cannot read push-off parameters from {path}: {exc}") from exc
-    if data.get("format") != PARAMETERS_FORMAT or not isinstance(data.get("parameters"), dict):
-        raise ValueError(f"{path} is not a '{PARAMETERS_FORMAT}' file")
-    touchdown, fixed = data.get("touchdown") or {}, data.get("fixed") or {}
-    if not (isinstance(touchdown, dict) and isinstance(fixed, dict)):
-        raise ValueError(f"{path}: 'touchdown' and 'fixed' must map names to numbers")
-    values = {str(k): float(v) for k, v in fixed.items()}
-    values.update({f"touchdown.{k}": float(v) for k, v in touchdown.items()})
-    for name, value in data["parameters"].items():  # the touchdown that ran, recorded once
-        if name in values and name.startswith("touchdown.") and values[name] != float(value):
-            raise ValueError(f"{path}: parameter {name} = {value} contradicts the touchdown "
-                             f"record's {values[name]}; make them equal")  # fmt: skip
-    values.update({str(k): float(v) for k, v in data["parameters"].items()})
-    if not all(np.isfinite(list(values.values()))):
-        raise ValueError(f"{path} holds non-finite parameter values")
-    return values

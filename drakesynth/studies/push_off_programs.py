@@ -43,8 +43,8 @@ def push_off_config(path: Path | None = SHOWCASE_PUSH_OFF, base=None):
     """The PushOffConfig ``base`` (default PushOffConfig()) with the parameters of ``path`` (a
     push_off_parameters.json; None: ``base`` unchanged). Raises ValueError for a file that is
     not one."""
+    from drakesynth.optimize.push_off_files import load_parameters
     from drakesynth.optimize.push_off_problem import configure
-    from drakesynth.optimize.push_off_study import load_parameters
     from drakesynth.phases.support import PushOffConfig
 
     base = base or PushOffConfig()

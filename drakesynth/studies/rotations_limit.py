@@ -28,11 +28,11 @@ from drakesynth.model.torque_limits import peak_torque_ratio
 from drakesynth.optimize.flight_ocp import FlightGoal, FlightInfeasible, FlightOcpConfig
 from drakesynth.optimize.flight_study import CONTINUATION, optimise_flight
 from drakesynth.optimize.program_solvers import solve
+from drakesynth.optimize.push_off_files import load_bounds, load_parameters
 from drakesynth.optimize.push_off_problem import takeoff_for_rotations
 from drakesynth.optimize.push_off_study import (
     DEFAULT_PARAMETERS,
     default_problem,
-    load_parameters,
     reduced_problem,
     summary_of,
     with_parameters,
@@ -67,7 +67,8 @@ class LimitConfig:
     #: ``start`` (None: the start file's, else PushOffConfig's)
     touchdown: dict | None = None
     #: push-off parameters re-bounded or added, ``"name=lower:upper:scale"``
-    #: (drakesynth.optimize.push_off_study.with_parameters)
+    #: (drakesynth.optimize.push_off_study.with_parameters), to the bounds the ``start``
+    #: file records (drakesynth.optimize.push_off_files.load_bounds; else DEFAULT_PARAMETERS)
     params: tuple = ()
     #: the reduced problems of the tests: the two-parameter push-off (its H_back goal scaled
     #: with N) and the flight at the scales given, on ``knots`` knots
@@ -82,7 +83,8 @@ def push_off_problem_for(rotations: float, config: LimitConfig):
 
         return reduced_problem(target=REDUCED_H_BACK * rotations / 4.0)
     start = load_parameters(config.start) if config.start else None
-    parameters = with_parameters(DEFAULT_PARAMETERS, config.params)
+    recorded = load_bounds(config.start) if config.start else None  # the file's own search
+    parameters = with_parameters(recorded or DEFAULT_PARAMETERS, config.params)
     return default_problem(rotations, start=start, touchdown=config.touchdown,
                            parameters=parameters)  # fmt: skip
 
