@@ -44,6 +44,8 @@ def test_min_max_ratio_analytic(solver):
     assert res.values["a"] == pytest.approx(1.0, abs=3e-3)
     assert res.values["b"] == pytest.approx(1.0, abs=3e-3)
     assert res.cost == pytest.approx(1.0, abs=3e-3) and res.start_cost == pytest.approx(0.3)
+    met = [h["cost"] for h in res.history if h["goal_violation"] <= 1.0001]
+    assert res.cost <= min(met, default=res.cost) + 1e-12  # none met the goal for less
 
 
 def test_effort_cost_analytic():

@@ -86,6 +86,8 @@ def solve(problem: ProgramProblem, u0=None, solver="slsqp", max_iterations=30, t
     try:
         z, status, converged, iterations = run(ev, z0, solver, max_iterations, tol)
         u = z[:-1] if peak else z
+        if solver == "cobyqa":  # it may end on a trial point: the best point it synthesised
+            u = ev.best_iterate()["u"]
         if not ev.outcome(u).ok:  # the solver stopped on a failed synthesis
             u, converged = ev.best_iterate()["u"], False
             status += " (its last point failed to synthesise: the best iterate is kept)"
