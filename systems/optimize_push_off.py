@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -54,8 +55,10 @@ def build_diagram(values=None, meshcat=None):
 
 
 def run(problem, out=None, solver="slsqp", starts=1, workers=1, max_iterations=20,
-        max_evaluations=200, replay=True, progress=print, scheduler=None):  # fmt: skip
-    """Multi-start solve of ``problem``; writes the study into ``out`` (if given). Returns
+        max_evaluations=200, replay=True, progress=print, scheduler=None,
+        command=None):  # fmt: skip
+    """Multi-start solve of ``problem``; writes the study into ``out`` (if given; ``command``
+    the command line, kept in its parameter file). Returns
     (best SolveResult, summary). With ``workers`` > 1 or a Dask ``scheduler`` address the
     starts run on Dask (drakesynth.sweeps: a local cluster of ``workers`` processes, or the
     scheduler's workers)."""
@@ -85,7 +88,8 @@ def run(problem, out=None, solver="slsqp", starts=1, workers=1, max_iterations=2
     )  # fmt: skip
     summary = summary_of(best, problem, extra)
     if out is not None:
-        write_study(out, best, problem, summary, replay=replay, progress=progress)
+        write_study(out, best, problem, summary, replay=replay, progress=progress,
+                    command=command)  # fmt: skip
     return best, summary
 
 
@@ -138,11 +142,13 @@ def main(argv=None):
     print(f"push-off program optimisation: {len(problem.parameters)} parameters, goals "
           + ", ".join(f"{g.name} = {g.target:.4g}" for g in problem.goals)
           + f", cost {problem.cost}, solver {args.solver}")  # fmt: skip
+    given = sys.argv[1:] if argv is None else argv
     try:
         best, summary = run(
             problem, args.out, args.solver, args.starts, args.workers,
             args.max_iterations, args.max_evaluations, not args.no_replay,
             scheduler=args.scheduler,
+            command="python systems/optimize_push_off.py " + shlex.join(given),
         )  # fmt: skip
     except StudyError as err:
         exit_on_study_error(err, parser.prog)

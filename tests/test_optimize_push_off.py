@@ -269,7 +269,13 @@ def test_a_parameter_file_alone_configures_the_optimised_push_off(tmp_path):
     assert load_bounds(path) == [("contact_time", 0.1, 0.3, 0.02),
                                  ("touchdown.foot_pitch", -0.7, -0.2, 0.1)]  # fmt: skip
     assert data["touchdown"]["foot_pitch"] == -0.5 and data["touchdown"]["H_back"] == 125.0
-    assert "--touchdown -3.81 -0.5 125 --foot-pitch -0.5" in data["regenerate"]
+    # the start's touchdown (the found foot pitch is a parameter: regenerating starts where
+    # this run started)
+    assert "--touchdown -3.81 -0.5 125 --param" in data["regenerate"]
+    assert "--foot-pitch" not in data["regenerate"]
+    command = "python systems/optimize_push_off.py --start s.json --solver cobyqa"
+    path = save_parameters(tmp_path / "q.json", result, problem, command)
+    assert json.loads(path.read_text())["regenerate"] == command
     read = configure(PushOffConfig(), load_parameters(path))
     assert read == configure(problem.forward.base, values) and read.H_back == 125.0
     assert read.takeoff_rates["knee"] == -10.0 != PushOffConfig().takeoff_rates["knee"]
@@ -357,6 +363,11 @@ def test_reduced_push_off_reaches_target_and_lowers_peak_ratio(tiny_study):
     assert touchdown == summary["touchdown"] == {"touchdown.v_x": -3.81, "touchdown.v_z": -0.5,
                                                  "touchdown.H_back": 49.4,
                                                  "touchdown.foot_pitch": -0.42}  # fmt: skip
+    data = json.loads((out / "push_off_parameters.json").read_text())
+    assert data["regenerate"] == ("python systems/optimize_push_off.py --tiny --out "
+                                  f"{out} --max-evaluations {TINY_EVALUATIONS}")  # fmt: skip
+    assert data["bounds"] == {"contact_time": [0.17, 0.23, 0.02],
+                              "crouch_posture.hip": [-0.9, -0.4, 0.2]}  # fmt: skip
 
 
 def test_study_folder_has_figures_replay_and_start(tiny_study):

@@ -163,8 +163,10 @@ def _takeoff(record) -> dict:
     )
 
 
-def write_study(out_dir, result, problem, summary: dict, replay=True, progress=None) -> Path:
-    """Writes the study folder (see the module docstring) atomically; returns its path."""
+def write_study(out_dir, result, problem, summary: dict, replay=True, progress=None,
+                command=None) -> Path:  # fmt: skip
+    """Writes the study folder (see the module docstring) atomically; returns its path.
+    ``command``: the command line that ran it, kept as the parameter file's ``regenerate``."""
     from drakesynth.optimize.program_figures import (
         fig_cost_history,
         fig_torques_against_maxima,
@@ -190,7 +192,7 @@ def write_study(out_dir, result, problem, summary: dict, replay=True, progress=N
         save(
             fig_cost_history(result.history, problem.goals), stage / "figures" / "opt_cost_history"
         )
-        save_parameters(stage / "push_off_parameters.json", result, problem)
+        save_parameters(stage / "push_off_parameters.json", result, problem, command)
         _swap_in(stage, out_dir)
     except BaseException:
         shutil.rmtree(stage, ignore_errors=True)
@@ -206,10 +208,12 @@ def _swap_in(stage: Path, out_dir: Path) -> None:
     shutil.rmtree(old, ignore_errors=True)
 
 
-def save_parameters(path, result, problem) -> Path:
+def save_parameters(path, result, problem, command=None) -> Path:
     """The found parameters (names as in drakesynth.optimize.push_off_problem.configure), the
     touchdown and the start's program values that were not optimised (``fixed``): the file
-    alone configures the push-off that was optimised."""
+    alone configures the push-off that was optimised. ``regenerate``: ``command`` (the command
+    line that ran), else one built from the problem (its start's touchdown, the solver, the
+    power reference and the bounds; a start file is not known here)."""
     from drakesynth.phases.support import PushOffConfig
 
     power_ref = getattr(problem.forward, "power_ref", None)
@@ -227,8 +231,9 @@ def save_parameters(path, result, problem) -> Path:
         peak_torque_ratio={k: v for k, v in result.peaks.items() if k != POWER_TERM},
         peak_power_ratio=result.peaks.get(POWER_TERM), power_ref_w=power_ref,
         touchdown={k.partition(".")[2]: v for k, v in touchdown_values(ran).items()},
-        regenerate="python systems/optimize_push_off.py --out <folder>"
-        + touchdown_options(ran)
+        regenerate=command or "python systems/optimize_push_off.py --out <folder>"
+        + touchdown_options(base)  # the start's: the optimised touchdown is a parameter
+        + (f" --solver {result.solver}" if result.solver != "slsqp" else "")
         + (f" --power-ref {power_ref:g}" if power_ref is not None else "")
         + "".join(f" --param {spec}" for spec in parameter_specs(
             (p.name, p.lower, p.upper, p.scale) for p in problem.parameters)),
