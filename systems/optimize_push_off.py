@@ -114,6 +114,13 @@ def main(argv=None):
     parser.add_argument("--touchdown", type=float, nargs=3, metavar=("VX", "VZ", "H"),
                         help="touchdown CoM velocity [m/s] and momentum [kg m^2/s]")  # fmt: skip
     parser.add_argument("--foot-pitch", type=float, default=None, help="touchdown [rad]")
+    parser.add_argument(
+        "--takeoff-pitch",
+        type=float,
+        nargs=2,
+        metavar=("LO", "HI"),
+        help="the take-off's pelvis pitch within [LO, HI] deg (backward +)",
+    )
     parser.add_argument("--tiny", action="store_true", help="the reduced problem of the tests")
     parser.add_argument("--no-replay", action="store_true")
     args = parser.parse_args(argv)
@@ -136,9 +143,12 @@ def main(argv=None):
     parameters = read("--param", with_parameters, DEFAULT_PARAMETERS, args.param)
     touchdown = {**read("--touchdown", touchdown_spec, args.touchdown),
                  **read("--foot-pitch", touchdown_spec, None, args.foot_pitch)}  # fmt: skip
+    pitch = None if args.takeoff_pitch is None else [math.radians(x) for x in args.takeoff_pitch]
+    if pitch is not None and not (all(map(math.isfinite, pitch)) and pitch[0] < pitch[1]):
+        parser.error(f"--takeoff-pitch: need LO < HI in deg, got {args.takeoff_pitch}")
     problem = reduced_problem(cost=args.cost) if args.tiny else default_problem(
         args.rotations, args.v_z, cost=args.cost, start=start, parameters=parameters,
-        power_ref=args.power_ref, touchdown=touchdown)  # fmt: skip
+        power_ref=args.power_ref, touchdown=touchdown, pitch_band=pitch)  # fmt: skip
     print(f"push-off program optimisation: {len(problem.parameters)} parameters, goals "
           + ", ".join(f"{g.name} = {g.target:.4g}" for g in problem.goals)
           + f", cost {problem.cost}, solver {args.solver}")  # fmt: skip

@@ -134,7 +134,7 @@ def _ballistic_record(t, z0=1.0, vz0=4.0):
         vdot=np.zeros((n, 16)), tau=tau, power=np.zeros((n, 13)),
         p_WCcm=np.column_stack([np.zeros(n), np.zeros(n), z]),
         v_WCcm=np.column_stack([np.full(n, -0.5), np.zeros(n), vz]), H_back=np.full(n, 90.0),
-        q_names=[f"q{i}" for i in range(16)], tau_names=list(HINGES),
+        q_names=list(HINGES) + ["base_x", "base_z", "base_pitch"], tau_names=list(HINGES),
     )  # fmt: skip
 
 
@@ -152,6 +152,33 @@ def test_v_z_ref_is_invariant_along_the_flight_parabola():
     # lumbar ratio: tau / published extension maximum (250 N m, single hinge)
     assert out.peaks["lumbar"] == pytest.approx(1.0 / 250.0)
     assert out.goals["H_back"] == 90.0 and out.goals["v_x"] == -0.5
+
+
+def test_takeoff_pitch_is_the_pelvis_angle_from_upright_and_a_goal_band():
+    """pelvis pitch = base pitch + the hinges from the foot to the pelvis (talocalcaneal,
+    ankle, knee, hip), wrapped to (-pi, pi]: the flight's rotations start from it."""
+    from drakesynth.optimize.push_off_problem import push_off_problem
+
+    rec = _ballistic_record(np.linspace(0.0, 0.05, 11))
+    for name, angle in (
+        ("base_pitch", 2 * math.pi + 0.1),
+        ("talocalcaneal", 0.05),
+        ("ankle", -0.2),
+        ("knee", 0.3),
+        ("hip", 0.15),
+        ("lumbar", 9.0),
+    ):
+        rec.q[-1, rec.q_names.index(name)] = angle  # fmt: skip
+    out = takeoff_outcome(rec, ("lumbar",), z_ref=1.0, rho=30.0)
+    assert out.goals["pelvis_pitch"] == pytest.approx(0.4, abs=1e-12)  # not the lumbar
+    pb = push_off_problem([("contact_time", 0.1, 0.2, 0.02)], {"H_back": 100.0},
+                          pitch_band=(0.1, 0.3))  # fmt: skip
+    goal = pb.goals[-1]
+    assert goal.name == "pelvis_pitch" and goal.target == pytest.approx(0.2)
+    assert goal.width == pytest.approx(0.1) and abs(goal.error(0.4)) > goal.tol
+    with pytest.raises(ValueError, match="the take-off pitch band needs finite lo < hi"):
+        push_off_problem([("contact_time", 0.1, 0.2, 0.02)], {"H_back": 100.0},
+                         pitch_band=(0.3, 0.1))  # fmt: skip
 
 
 def test_power_term_is_the_total_positive_power_over_its_reference():
@@ -392,6 +419,7 @@ def test_study_folder_has_figures_replay_and_start(tiny_study):
         (["--param", "knee=0:1:1"], "--param: unknown push-off parameter 'knee'"),
         (["--touchdown", "-4.6", "0.8", "125"], "--touchdown: need finite VX VZ H with VZ < 0"),
         (["--foot-pitch", "1.2"], "--foot-pitch: the foot pitch must lie in [-0.9, 0.3] rad"),
+        (["--takeoff-pitch", "15", "5"], "--takeoff-pitch: need LO < HI in deg"),
     ],
 )
 def test_script_bad_input_exits_2(args, message, capsys, tmp_path):

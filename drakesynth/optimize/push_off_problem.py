@@ -11,6 +11,8 @@ also the first knot of that hinge's chain.
 The goal quantities at take-off (the first sample without contact force):
 - ``H_back``: central angular momentum, backward positive [kg m^2/s] (constant in flight);
 - ``v_x``: horizontal CoM velocity [m/s] (constant in flight);
+- ``pelvis_pitch``: the pelvis's backward pitch from upright [rad] (a take-off leaning back
+  needs fewer turns in flight to land upright: the flight's rotations are counted from it);
 - ``v_z_ref``: vertical CoM velocity referred to the height ``z_ref``,
   sign(v_z) sqrt(v_z^2 + 2 g (z_cm - z_ref)) [m/s]: the same apex (hence flight time to a
   landing at a given height) as the take-off's (v_z, z_cm), but constant along the flight
@@ -38,6 +40,7 @@ from drakesynth.model.plant import MUSCLE_JOINTS
 from drakesynth.model.torque_limits import torque_bounds, torque_ratio
 from drakesynth.optimize.program_problem import Goal, Outcome, Parameter, ProgramProblem, soft_peak
 from drakesynth.outputs.plausibility import total_positive_power
+from drakesynth.phases.flight_state import PELVIS_CHAIN
 
 G = 9.81
 DICT_FIELDS = (
@@ -142,6 +145,9 @@ def takeoff_outcome(record, joints, z_ref: float, rho: float, power_ref=None) ->
         v_ref = -math.sqrt(-vz2)
     else:
         v_ref = math.copysign(math.sqrt(vz2), v_z)
+    pitch = record.q[-1, record.q_names.index("base_pitch")] + sum(
+        record.q[-1, record.q_names.index(j)] for j in PELVIS_CHAIN
+    )
     idx = [record.tau_names.index(j) for j in joints]
     tau = record.tau[:, idx]
     ratio = torque_ratio(tau, joints)
@@ -155,7 +161,8 @@ def takeoff_outcome(record, joints, z_ref: float, rho: float, power_ref=None) ->
     return Outcome(
         ok=True,
         goals=dict(H_back=float(record.H_back[-1]), v_x=float(v_x), v_z_ref=float(v_ref),
-                   v_z=float(v_z), z_cm=float(z), takeoff_time=float(record.t[-1])),
+                   v_z=float(v_z), z_cm=float(z), takeoff_time=float(record.t[-1]),
+                   pelvis_pitch=math.remainder(float(pitch), 2 * math.pi)),
         soft_peaks=soft,
         peaks=peaks,
         effort=float(np.mean(np.sum(normalised**2, axis=1))),
@@ -179,14 +186,17 @@ def takeoff_for_rotations(rotations: float, v_z: float | None = None, ref=None) 
 
 
 def push_off_problem(parameters, targets: dict, base=None, cost="peak", tol=0.005,
-                     z_ref=None, max_wall=300.0, power_ref=None) -> ProgramProblem:  # fmt: skip
+                     z_ref=None, max_wall=300.0, power_ref=None,
+                     pitch_band=None) -> ProgramProblem:  # fmt: skip
     """A ProgramProblem on the push-off ``base`` (default PushOffConfig()).
 
     ``parameters``: list of (name, lower, upper, scale); the start is the base's value
     (clipped to the bounds).
     ``targets``: goal name -> target value (H_back, v_x, v_z_ref).
     ``power_ref`` [W]: the peak cost also bounds the total positive joint power over it (the
-    term "power"), so the largest ratio to a human bound, torque or power, is minimised."""
+    term "power"), so the largest ratio to a human bound, torque or power, is minimised.
+    ``pitch_band`` (lo, hi) [rad]: the take-off's pelvis pitch within it (the goal
+    ``pelvis_pitch``, its middle to half its width)."""
     from drakesynth.phases.support import PushOffConfig
 
     base = base or PushOffConfig()
@@ -197,6 +207,11 @@ def push_off_problem(parameters, targets: dict, base=None, cost="peak", tol=0.00
     if unknown:
         raise ValueError(f"unknown take-off goals {sorted(unknown)}; use H_back, v_x, v_z_ref")
     goals = [Goal(n, float(t), tol) for n, t in targets.items()]
+    if pitch_band is not None:
+        lo, hi = (float(x) for x in pitch_band)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f"the take-off pitch band needs finite lo < hi, got {lo}, {hi}")
+        goals.append(Goal("pelvis_pitch", 0.5 * (lo + hi), 1.0, 0.5 * (hi - lo)))
     if power_ref is not None and not (math.isfinite(power_ref) and power_ref > 0):
         raise ValueError(f"power_ref must be a positive power in W, got {power_ref}")
     forward = PushOffForward(base, z_ref=SHOWCASE_TAKEOFF["z_cm"] if z_ref is None else z_ref,
