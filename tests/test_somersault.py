@@ -28,6 +28,12 @@ def study(tmp_path_factory):
 def test_four_rotations_and_the_flight_physics(study):
     out, summary = study
     assert summary["rotations"] == pytest.approx(4.0, abs=0.05)
+    # counted from the take-off (the witness's sample; the flight's first sample is one
+    # recording period, 4 ms and 1.5 deg, later: measured 15.2 against 13.8 deg)
+    turns = summary["pelvis_angle_change_rad"] / (2 * np.pi)
+    assert turns == pytest.approx(summary["rotations"], abs=1e-6)
+    assert summary["pelvis_pitch_takeoff_deg"] + 360 * (turns - 4) == pytest.approx(
+        summary["pelvis_pitch_landing_deg"], abs=1e-6)  # fmt: skip
     # the touchdown lies inside the published tumbling ranges and the central momentum falls
     # in contact (the paper's Fig. 7; measured 125 -> 120.6 kg m^2/s), read from the record
     tumbling = summary["tumbling_ranges"]

@@ -150,7 +150,7 @@ def summarize(record, support, flight, t_open, trials, setup, timings) -> dict:
     g = -plant.gravity_field().gravity_vector()[2]
     parabola = (v_to[2] + math.sqrt(v_to[2] ** 2 - 2 * g * (z1 - z0))) / g
     H = record.H_back[fl]
-    phi = pelvis_angle(record.q[fl], plant, instance)
+    phi = pelvis_angle(record.q[np.append(to, np.flatnonzero(fl))], plant, instance)
     muscles = list(MUSCLE_JOINTS)
     v_land = record.v[fl][-1][hinge_velocity_indices(plant, instance, muscles)]
     peaks = {n: float(np.abs(record.tau[:, i]).max()) for i, n in enumerate(record.tau_names)}
@@ -161,7 +161,8 @@ def summarize(record, support, flight, t_open, trials, setup, timings) -> dict:
     return {
         "rotations": float(flight.rotations),
         "pelvis_angle_change_rad": float(phi[-1] - phi[0]),
-        # backward lean of the pelvis from upright at take-off and at landing (0 = upright)
+        # backward lean of the pelvis from upright at take-off (the witness's sample, not the
+        # flight's first) and at landing (0 = upright)
         "pelvis_pitch_takeoff_deg": float(math.degrees(math.remainder(phi[0], 2 * math.pi))),
         "pelvis_pitch_landing_deg": float(math.degrees(math.remainder(phi[-1], 2 * math.pi))),
         "opening_time_after_takeoff_s": float(t_open - record.t[to]),
