@@ -1,6 +1,6 @@
 """Timings of the push-off program optimisation (drakesynth.optimize).
 
-    python benchmarks/bench_optimize_push_off.py [--solvers slsqp snopt] [--max-evaluations 30]
+    python benchmarks/bench_optimize_push_off.py [--solvers slsqp cobyqa] [--max-evaluations 30]
 
 Baseline, measured in the same run: ONE forward synthesis of the showcase push-off (discrete
 plant, 1 ms). Prints the synthesis's wall and CPU time at 1 ms and at the reduced problem's
@@ -27,7 +27,7 @@ def timed(fn, *args, **kwargs):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--solvers", nargs="+", default=["slsqp", "snopt"])
+    parser.add_argument("--solvers", nargs="+", default=["slsqp", "cobyqa", "snopt"])
     parser.add_argument("--max-evaluations", type=int, default=30)
     args = parser.parse_args(argv)
     from drakesynth.optimize.push_off_problem import synthesise_push_off

@@ -56,7 +56,10 @@ def run(args, meshcat=None, progress=print) -> dict:
     )
     run = None
     if args.warm_programs is not None:  # an earlier solution's synthesis as the warm start
-        run = programs_flight(x0, t0, args.rotations, args.warm_programs, (math.inf, math.inf))
+        # a guess: from any take-off, and landing within 0.1 of the rotations (the OCP's
+        # landing is the pelvis's absolute pitch, a file's count is from its take-off's lean)
+        run = programs_flight(x0, t0, args.rotations, args.warm_programs, (math.inf, math.inf),
+                              rotations_tol=0.1)  # fmt: skip
         if run is None:  # programs from any take-off start from this one's angles and rates
             raise StudyError(
                 f"--warm-programs {args.warm_programs}: its programs land another number of "

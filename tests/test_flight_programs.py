@@ -44,6 +44,10 @@ def test_programs_are_used_only_for_their_take_off_and_rotations(tmp_path):
     assert set(matching_programs(x0, 4.0, path)) == {"knee", "hip"}
     assert matching_programs(x0 + 0.05, 4.0, path) is None  # another take-off
     assert matching_programs(x0, 3.0, path) is None  # another goal
+    # a warm start's looser count (optimize_flight.py: 0.1), still not another goal
+    assert matching_programs(x0, 4.07, path) is None
+    assert set(matching_programs(x0, 4.07, path, rotations_tol=0.1)) == {"knee", "hip"}
+    assert matching_programs(x0, 3.0, path, rotations_tol=0.1) is None
     assert matching_programs(x0, 4.0, tmp_path / "missing.json") is None
 
 

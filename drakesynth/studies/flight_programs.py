@@ -184,11 +184,12 @@ def takeoff_offset(takeoff_state, file_state) -> tuple[float, float]:
     return float(d[iq].max()), float(d[iv].max())
 
 
-def matching_programs(takeoff_state, rotations, path=SHOWCASE_FILE, tol=TAKEOFF_TOL):
+def matching_programs(takeoff_state, rotations, path=SHOWCASE_FILE, tol=TAKEOFF_TOL,
+                      rotations_tol=0.05):  # fmt: skip
     """The file's programs, started from ``takeoff_state`` (each hinge's first knot set to its
     angle and rate there), when that take-off is the one they were found for (within ``tol`` =
-    (positions, velocities), see TAKEOFF_TOL) and they land ``rotations`` (to 0.05); else None
-    (another take-off or goal needs its own)."""
+    (positions, velocities), see TAKEOFF_TOL) and they land ``rotations`` (to
+    ``rotations_tol``); else None (another take-off or goal needs its own)."""
     if not Path(path).is_file():
         return None
     programs, x, info = read_programs(path)
@@ -198,19 +199,20 @@ def matching_programs(takeoff_state, rotations, path=SHOWCASE_FILE, tol=TAKEOFF_
     dq, dv = takeoff_offset(x_to, x)
     if dq > tol[0] or dv > tol[1]:
         return None
-    if abs(float(info.get("rotations", np.nan)) - rotations) > 0.05:
+    if not abs(float(info.get("rotations", np.nan)) - rotations) <= rotations_tol:
         return None
     return {n: started_from(p, *_hinge_state(x_to, n)) for n, p in programs.items()}
 
 
-def programs_flight(takeoff_state, t0, rotations, path=SHOWCASE_FILE, tol=TAKEOFF_TOL):
+def programs_flight(takeoff_state, t0, rotations, path=SHOWCASE_FILE, tol=TAKEOFF_TOL,
+                    rotations_tol=0.05):  # fmt: skip
     """The recorded eq. (8) flight of a flight-programs file's programs and grip from the
     16-DoF ``takeoff_state`` at ``t0`` (a warm start for the flight optimisation from an
     earlier solution; a warm start may come from another take-off: ``tol`` = (inf, inf));
     None when the file is not for this take-off and goal (:func:`matching_programs`)."""
     from drakesynth.phases.flight import FlightConfig, simulate_flight
 
-    programs = matching_programs(takeoff_state, rotations, path, tol)
+    programs = matching_programs(takeoff_state, rotations, path, tol, rotations_tol)
     if programs is None:
         return None
     config = FlightConfig(rotations=rotations, trajectory=programs,
