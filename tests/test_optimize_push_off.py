@@ -453,3 +453,28 @@ def test_unreachable_push_off_target_is_reported():
     assert not res.target_reached and not res.success
     assert res.violated == ["H_back"]
     assert res.goal_errors["H_back"] < -0.5  # far below the target, and finite
+
+
+def test_the_cobyqa_push_off_file_reproduces_its_peak_and_take_off():
+    """drakesynth/studies/data/push_off_cobyqa.json: its push-off synthesised again meets the
+    take-off goals it was found for (H, v_z at 1 %, the pelvis pitch band) at the peak ratio
+    it records (3.25; to 2 %: another machine's adaptive steps), well under the packaged
+    SLSQP file's 5.80."""
+    from drakesynth.optimize.push_off_problem import SHOWCASE_TAKEOFF, synthesise_push_off
+    from drakesynth.phases.support import PushOffConfig
+    from drakesynth.studies.push_off_programs import PUSH_OFF_COBYQA, SHOWCASE_PUSH_OFF
+
+    data = json.loads(PUSH_OFF_COBYQA.read_text())
+    record, took_off, _ = synthesise_push_off(
+        configure(PushOffConfig(), load_parameters(PUSH_OFF_COBYQA))
+    )
+    assert took_off
+    out = takeoff_outcome(record, tuple(MUSCLE_JOINTS), SHOWCASE_TAKEOFF["z_cm"], 30.0)
+    assert max(out.peaks.values()) == pytest.approx(data["cost"], rel=0.02)
+    assert data["cost"] < 0.6 * json.loads(SHOWCASE_PUSH_OFF.read_text())["cost"]
+    goals = data["goals"]
+    for name in ("H_back", "v_z_ref"):
+        assert out.goals[name] == pytest.approx(goals[name], rel=0.0101), name
+    assert math.radians(5) <= out.goals["pelvis_pitch"] <= math.radians(20.01)
+    assert record.H_back[-1] < record.H_back[0]  # the momentum falls in contact
+    assert min(f[..., 2].min() for f in record.contact_force.values()) >= -1.0
