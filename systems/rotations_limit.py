@@ -121,10 +121,11 @@ def main(argv=None):
         parser.error(f"--tuck: {err}")
     if tuck and not tuck[1] < args.knots:
         parser.error(f"--tuck ends at knot {tuck[1]}; the flight has --knots {args.knots}")
-    try:
-        load_bounds(args.start) if args.start is not None and not args.tiny else None
-    except ValueError as err:
-        parser.error(f"--start: {err}")
+    if args.start is not None and not args.tiny:
+        try:
+            load_bounds(args.start)  # the start file's own bounds, read before the 5 s run
+        except ValueError as err:
+            parser.error(f"--start: {err}")
     try:
         touchdown = {**touchdown_spec(args.touchdown), **touchdown_spec(None, args.foot_pitch)}
         with_parameters(DEFAULT_PARAMETERS, args.param)
