@@ -52,7 +52,8 @@ def test_somersault_runs_the_push_off_file_from_its_own_touchdown(previous_resul
     from drakesynth.studies.push_off_programs import SHOWCASE_PUSH_OFF
 
     data = json.loads(SHOWCASE_PUSH_OFF.read_text())
-    data["touchdown"] = {"v_x": -5.5, "v_z": -1.5, "H_back": 140.0, "foot_pitch": -0.42}
+    data["touchdown"] = {"v_x": -5.5, "v_z": -1.5, "H_back": 140.0,
+                         "foot_pitch": data["parameters"]["touchdown.foot_pitch"]}  # fmt: skip
     path = tmp_path / "push_off_parameters.json"
     path.write_text(json.dumps(data))
     argv = ["--push-off-programs", str(path), "--out", str(previous_results)]
