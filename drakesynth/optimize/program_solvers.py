@@ -7,12 +7,16 @@
   function (goal and epigraph constraints, named so that Drake lists the violated ones).
   Drake evaluates user functions with AutoDiffXd at every point, so every point costs the
   n + 1 syntheses of a forward-difference gradient (cached: a point is never synthesised twice).
+- ``"cobyqa"``: scipy's derivative-free COBYQA, one synthesis per point, for a peak cost that
+  is not smooth; the result is the best point synthesised (it may end on a trial point).
 
 Measured on the reduced push-off (benchmarks/bench_optimize_push_off.py, budget 16 syntheses,
 shared machine): SLSQP reached H_back to -0.20 % and lowered the peak ratio 5.224 -> 4.227
 (17 syntheses, 58.8 s CPU); SNOPT reached it to -0.80 % but only 5.224 -> 5.218 with the same
 budget (17 syntheses, 58.5 s CPU): SNOPT spends every point on a full gradient. SLSQP is the
-default.
+default. COBYQA's first model spends 2 n + 1 points: on the reduced problem SLSQP 5.79 -> 4.12,
+COBYQA 5.79 -> 5.31 (16 syntheses each); on the showcase's 14 parameters from the packaged
+file, where SLSQP stopped at once, COBYQA 5.80 -> 3.87 in 200 (studies.push_off_programs).
 
 Decision vector (scaled): z = (u, s) for the peak cost (minimise s, s >= r_j(u)), z = u for
 the effort cost. :func:`multi_start` maps :func:`solve` over start points with any mapper
@@ -159,14 +163,11 @@ def _slsqp(ev, z0, solver, max_iterations, tol):
 
 
 def _cobyqa(ev, z0, solver, max_iterations, tol, radius=0.5):
-    """COBYQA on z: ``radius`` the first trust region in scaled units (0.5 = half of each
-    parameter's scale), ``tol`` the last; ``max_iterations`` bounds its iterations, after
-    the 2 n + 1 points of its first model (the Evaluator's budget bounds the syntheses)."""
+    """COBYQA on z: first trust region ``radius`` (scaled units), last ``tol``; at most
+    ``max_iterations`` after its first model's 2 n + 1 points (and the Evaluator's budget)."""
     from scipy.optimize import Bounds, NonlinearConstraint, minimize
 
-    lo, hi = _bounds_z(ev, z0.size)
-    peak = ev.problem.cost == "peak"
-    seen = set()
+    (lo, hi), peak, seen = _bounds_z(ev, z0.size), ev.problem.cost == "peak", set()
 
     def objective(z):
         u = z[:-1] if peak else z
