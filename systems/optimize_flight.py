@@ -105,7 +105,9 @@ def run(args, meshcat=None, progress=print) -> dict:
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--out", type=Path, default=Path("results/optimize_flight"))
-    p.add_argument("--rotations", type=float, default=4.0)
+    p.add_argument("--rotations", type=float, default=4.0,
+                   help="the landing's pelvis pitch in backward turns from upright (a "
+                   "take-off L deg back turns rotations - L/360 to the landing)")  # fmt: skip
     p.add_argument("--knots", type=int, default=41)
     p.add_argument("--cost", choices=COSTS, default="effort")
     p.add_argument("--torque-scale", type=float, default=1.0, help="x published maxima")

@@ -51,7 +51,10 @@ def violation_summary(names: list[str]) -> str:
 
 @dataclass
 class FlightGoal:
-    rotations: float = 4.0  # backward turns of the pelvis
+    # backward turns of the pelvis at the landing, from upright: the target pitch is
+    # 2 pi (round(take-off pitch / 2 pi) + rotations), so a take-off leaning L back turns
+    # rotations - L / 2 pi from take-off (the synthesis' FlightRun.rotations counts from take-off)
+    rotations: float = 4.0
     platform_height: float = 0.0  # m, world z of the platform top
     upright_tolerance_deg: float = 10.0
     landing: dict = field(default_factory=lambda: dict(LANDING_POSTURE))
