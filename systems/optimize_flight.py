@@ -116,8 +116,9 @@ def main(argv=None):
                    "(those above --torque-scale; none: solve --torque-scale directly)")  # fmt: skip
     p.add_argument("--solver", choices=("ipopt", "snopt"), default="ipopt")
     p.add_argument("--grip", type=int, nargs=2, metavar=("FIRST", "LAST"), help="grip knots")
-    p.add_argument("--tuck", type=float, nargs=3, metavar=("FIRST", "LAST", "KNEE"),
-                   help="the knee flexed at least KNEE rad over these knots")  # fmt: skip
+    p.add_argument("--tuck", type=float, nargs="+", metavar="FIRST LAST KNEE [HIP]",
+                   help="the knee flexed at least KNEE rad over these knots (and the hip "
+                   "at least HIP rad)")  # fmt: skip
     p.add_argument(
         "--anatomical-ranges",
         action="store_true",
@@ -182,6 +183,8 @@ def main(argv=None):
         p.error(f"--landing-rate must be a rate >= 0 in rad/s, got {args.landing_rate}")
     if args.horizon is not None and not args.horizon > 0:
         p.error(f"--horizon must be positive, got {args.horizon}")
+    if args.tuck is not None and len(args.tuck) not in (3, 4):
+        p.error(f"--tuck takes FIRST LAST KNEE [HIP], got {len(args.tuck)} numbers")
     if args.tuck is not None and not args.tuck[1] < args.knots:
         p.error(f"--tuck ends at knot {args.tuck[1]:g}; the flight has --knots {args.knots}")
     try:

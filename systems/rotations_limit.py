@@ -96,8 +96,9 @@ def main(argv=None):
     parser.add_argument("--knots", type=int, default=LimitConfig.knots)
     parser.add_argument("--grip", type=int, nargs=2, metavar=("FIRST", "LAST"),
                         default=LimitConfig.grip, help="flight knots of the grip")  # fmt: skip
-    parser.add_argument("--tuck", type=float, nargs=3, metavar=("FIRST", "LAST", "KNEE"),
-                        help="knee flexed >= KNEE rad over these flight knots")  # fmt: skip
+    parser.add_argument("--tuck", type=float, nargs="+", metavar="FIRST LAST KNEE [HIP]",
+                        help="knee (and hip) flexed >= KNEE (HIP) rad over these flight "
+                        "knots")  # fmt: skip
     parser.add_argument("--touchdown", type=float, nargs=3, metavar=("VX", "VZ", "H"),
                         help="touchdown CoM velocity [m/s] and momentum [kg m^2/s]")  # fmt: skip
     parser.add_argument("--foot-pitch", type=float, default=None, help="touchdown [rad]")

@@ -158,7 +158,8 @@ def test_script_bad_input_is_one_line_and_exit_2(capsys):
         main(["--landing-rate", "-2"])
     assert err.value.code == 2 and "--landing-rate must be a rate >= 0" in capsys.readouterr().err
     for tuck, message in ((["10", "45", "2"], "--tuck ends at knot 45; the flight has --knots 41"),
-                          (["10", "30", "3"], "FlightGoal.tuck must be")):  # fmt: skip
+                          (["10", "30", "3"], "FlightGoal.tuck must be"),
+                          (["10", "30"], "--tuck takes FIRST LAST KNEE [HIP], got 2")):  # fmt: skip
         with pytest.raises(SystemExit) as err:
             main(["--vz", "6", "--tuck", *tuck])
         assert err.value.code == 2 and message in capsys.readouterr().err
@@ -471,7 +472,7 @@ def test_landing_rate_bounds_every_hinge_rate_at_the_landing():
         FlightGoal(landing_rate=-1.0)
 
 
-def test_tuck_raises_the_knee_lower_bound_over_its_knots_only(short_flight):
+def test_tuck_bounds_the_knee_and_hip_over_its_knots_only(short_flight):
     from drakesynth.optimize.flight_ocp import FlightOcp
 
     x0, run = short_flight
@@ -496,3 +497,17 @@ def test_tuck_raises_the_knee_lower_bound_over_its_knots_only(short_flight):
         FlightGoal(tuck=(3, 1, 1.5))
     with pytest.raises(ValueError, match="FlightGoal.tuck must be"):
         FlightGoal(tuck=(1, 3, 3.0))
+    # with a least hip flexion the hip's upper bound falls to minus it over the same knots
+    hip = plants.plant.GetJointByName("hip").position_start()
+    ocp = FlightOcp(plants, plants.to_flight(x0), FlightGoal(rotations=1, tuck=(1, 3, 1.5, 2.0)),
+                    config, guess)  # fmt: skip
+    bounds = {b.evaluator().get_description(): b.evaluator()
+              for b in ocp.prog.bounding_box_constraints()
+              if b.evaluator().get_description().startswith("joint range@")}  # fmt: skip
+    _, hi = joint_ranges(plants.plant, anatomical=True)
+    assert [bounds[f"joint range@{k}"].upper_bound()[hip] for k in range(5)] == [
+        hi[hip], -2.0, -2.0, -2.0, hi[hip]]  # fmt: skip
+    assert bounds["joint range@2"].lower_bound()[knee] == 1.5
+    for bad in ((1, 3, 1.5, 2.7), (1, 3), (1, 3, 1.5, 2.0, 1.0)):
+        with pytest.raises(ValueError, match="least hip flexion"):
+            FlightGoal(tuck=bad)

@@ -67,21 +67,25 @@ class FlightGoal:
     # initial guess's pelvis pitch (within the upright tolerance) and muscular posture (within
     # landing_tolerance), and the duration is fixed.
     horizon: float | None = None
-    # (first, last, knee_min): the knee flexed by at least knee_min [rad] at every knot from
-    # first to last, the tuck of a tucked somersault. Free, the power-bounded flights from the
-    # showcase's take-off straightened the knee (-0.1 rad) and held a pike (measured).
+    # (first, last, knee_min[, hip_min]): the knee flexed by at least knee_min [rad] at every
+    # knot from first to last, the tuck of a tucked somersault, and with hip_min the hip
+    # flexed by at least hip_min (hip <= -hip_min). Free, the power-bounded flights from the
+    # showcase's take-off straightened the knee (-0.1 rad) and held a pike; with the knee
+    # held alone, one from a take-off leaning 20 deg back opened the hip to +0.1 rad mid-tuck
+    # (0.65-0.8 s, at 40 rad/s) and flexed it again before the opening (measured).
     tuck: tuple | None = None
 
     def __post_init__(self):
         if self.tuck is not None:
-            first, last, knee_min = self.tuck
-            if not (int(first) == first and int(last) == last and 0 <= first <= last
-                    and math.isfinite(knee_min) and 0.0 < knee_min < 2.6):  # fmt: skip
+            first, last, *least = (*self.tuck, None, None)[: max(len(self.tuck), 3)]
+            if not (None not in least and len(least) in (1, 2)
+                    and int(first) == first and int(last) == last and 0 <= first <= last
+                    and all(math.isfinite(x) and 0.0 < x < 2.6 for x in least)):  # fmt: skip
                 raise ValueError(
-                    "FlightGoal.tuck must be (first knot, last knot, least knee flexion in "
-                    f"(0, 2.6) rad) with first <= last, got {self.tuck}"
+                    "FlightGoal.tuck must be (first knot, last knot, least knee flexion[, "
+                    f"least hip flexion], each in (0, 2.6) rad) with first <= last, got {self.tuck}"
                 )
-            self.tuck = (int(first), int(last), float(knee_min))
+            self.tuck = (int(first), int(last), *map(float, least))
         if self.landing_rate is not None and not (
             math.isfinite(self.landing_rate) and self.landing_rate >= 0
         ):
@@ -89,16 +93,20 @@ class FlightGoal:
                 f"FlightGoal.landing_rate must be a rate >= 0 in rad/s, got {self.landing_rate}"
             )
 
-    def tucked_lower(self, lo_q, knee: int, knots: int):
-        """The lower position bounds ``lo_q`` with the knee's (index ``knee``) raised to the
-        tuck's least flexion (``lo_q`` itself without a tuck)."""
+    def tucked_bounds(self, lo_q, hi_q, knee: int, hip: int, knots: int):
+        """The position bounds ``(lo_q, hi_q)`` over the tuck: the knee's lower bound (index
+        ``knee``) raised to the tuck's least knee flexion and, with a least hip flexion, the
+        hip's upper bound (index ``hip``; flexion negative) lowered to minus it. Unchanged
+        without a tuck."""
         if self.tuck is None:
-            return lo_q
+            return lo_q, hi_q
         if self.tuck[1] >= knots:
             raise ValueError(f"FlightGoal.tuck ends at knot {self.tuck[1]}; the flight has {knots}")
-        out = np.array(lo_q, dtype=float)
-        out[knee] = max(out[knee], self.tuck[2])
-        return out
+        lo, hi = np.array(lo_q, dtype=float), np.array(hi_q, dtype=float)
+        lo[knee] = max(lo[knee], self.tuck[2])
+        if len(self.tuck) == 4:
+            hi[hip] = min(hi[hip], -self.tuck[3])
+        return lo, hi
 
 
 @dataclass

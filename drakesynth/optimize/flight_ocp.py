@@ -211,10 +211,11 @@ class FlightOcp(FlightOcpSolve):
         lo_q, hi_q = np.minimum(lo_q, x0[:nq]), np.maximum(hi_q, x0[:nq])
         lo, hi = torque_bounds(self.plants.tau_names)
         self.lower, self.upper = lo * config.torque_scale, hi * config.torque_scale
-        tucked = goal.tucked_lower(lo_q, plant.GetJointByName("knee").position_start(), N)
+        tucked = goal.tucked_bounds(lo_q, hi_q, *(plant.GetJointByName(n).position_start()
+                                                   for n in ("knee", "hip")), N)  # fmt: skip
         for k in range(N):
-            lo_k = tucked if goal.tuck and goal.tuck[0] <= k <= goal.tuck[1] else lo_q
-            prog.AddBoundingBoxConstraint(lo_k, hi_q, self.q[k]).evaluator().set_description(
+            lo_k, hi_k = tucked if goal.tuck and goal.tuck[0] <= k <= goal.tuck[1] else (lo_q, hi_q)
+            prog.AddBoundingBoxConstraint(lo_k, hi_k, self.q[k]).evaluator().set_description(
                 f"joint range@{k}"
             )
             prog.AddBoundingBoxConstraint(
