@@ -10,6 +10,8 @@ from drakesynth.model.plant import make_plant
 from drakesynth.outputs.record import position_names
 from drakesynth.studies.flight_programs import (
     SHOWCASE_FILE,
+    SHOWCASE_GRIP_FILE,
+    SLSQP_FLIGHT_FILES,
     TAKEOFF_TOL,
     matching_programs,
     programs_from_knots,
@@ -96,15 +98,19 @@ def test_other_files_are_refused(tmp_path):
         read_programs(bad)
 
 
-def test_the_packaged_showcase_file_holds_nine_hinges_within_its_torque_scale():
-    """The file states the torque scale it was solved at (the lowest the continuation reached
-    with every hinge in range); its own peak ratios stay within that scale."""
-    progs, x0, info = read_programs(SHOWCASE_FILE)
+@pytest.mark.parametrize("path", (SHOWCASE_FILE, SHOWCASE_GRIP_FILE, *SLSQP_FLIGHT_FILES),
+                         ids=lambda p: p.stem)  # fmt: skip
+def test_each_packaged_flight_file_holds_nine_hinges_within_its_torque_scale(path):
+    """Each file states the torque scale it was solved at (the lowest the continuation
+    reached with every hinge in range) and its synthesis check passed; its own peak ratios
+    stay within that scale."""
+    progs, x0, info = read_programs(path)
     assert x0.shape == (32,) and len(progs) == 9
     assert all(isinstance(p, HermiteProgram) and p.t[0] == 0.0 for p in progs.values())
     assert info["status"] == "kSolutionFound" and info["torque_scale"] >= 1.0
     assert info["rotations"] == pytest.approx(4.0, abs=0.05)
     assert max(info["peak_torque_ratio_optimised"].values()) <= info["torque_scale"] + 1e-6
+    assert info["checks"]["saved"]
 
 
 def test_a_flight_trajectory_drives_muscular_hinges_only():

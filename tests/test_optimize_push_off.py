@@ -267,7 +267,7 @@ def test_touchdown_options_round_trip_through_a_parameter_file(tmp_path):
     assert (packaged.v_cm, packaged.H_back) == ((-4.6, -0.8), 125.0) != PushOffConfig().v_cm
     record = json.loads(SHOWCASE_PUSH_OFF.read_text())["touchdown"]  # the touchdown that runs
     assert packaged.foot_pitch == record["foot_pitch"]
-    start = push_off_config(SHOWCASE_PUSH_OFF.with_name("showcase_push_off_start.json"))
+    start = push_off_config(SHOWCASE_PUSH_OFF.with_name("push_off_slsqp_start.json"))
     assert (start.v_cm, start.H_back) == (packaged.v_cm, packaged.H_back)
     with pytest.raises(ValueError, match="need finite VX VZ H with VZ < 0"):
         touchdown_spec((-4.6, 0.8, 125.0))
@@ -455,23 +455,23 @@ def test_unreachable_push_off_target_is_reported():
     assert res.goal_errors["H_back"] < -0.5  # far below the target, and finite
 
 
-def test_the_cobyqa_push_off_file_reproduces_its_peak_and_take_off():
-    """drakesynth/studies/data/push_off_cobyqa.json: its push-off synthesised again meets the
-    take-off goals it was found for (H, v_z at 1 %, the pelvis pitch band) at the peak ratio
-    it records (3.25; to 2 %: another machine's adaptive steps), well under the packaged
-    SLSQP file's 5.80."""
+def test_the_packaged_push_off_file_reproduces_its_peak_and_take_off():
+    """drakesynth/studies/data/showcase_push_off.json (the COBYQA chain's): its push-off
+    synthesised again meets the take-off goals it was found for (H, v_z at 1 %, the pelvis
+    pitch band) at the peak ratio it records (3.25; to 2 %: another machine's adaptive
+    steps), well under the SLSQP file's 5.80 it was started from."""
     from drakesynth.optimize.push_off_problem import SHOWCASE_TAKEOFF, synthesise_push_off
     from drakesynth.phases.support import PushOffConfig
-    from drakesynth.studies.push_off_programs import PUSH_OFF_COBYQA, SHOWCASE_PUSH_OFF
+    from drakesynth.studies.push_off_programs import PUSH_OFF_SLSQP, SHOWCASE_PUSH_OFF
 
-    data = json.loads(PUSH_OFF_COBYQA.read_text())
+    data = json.loads(SHOWCASE_PUSH_OFF.read_text())
     record, took_off, _ = synthesise_push_off(
-        configure(PushOffConfig(), load_parameters(PUSH_OFF_COBYQA))
+        configure(PushOffConfig(), load_parameters(SHOWCASE_PUSH_OFF))
     )
     assert took_off
     out = takeoff_outcome(record, tuple(MUSCLE_JOINTS), SHOWCASE_TAKEOFF["z_cm"], 30.0)
     assert max(out.peaks.values()) == pytest.approx(data["cost"], rel=0.02)
-    assert data["cost"] < 0.6 * json.loads(SHOWCASE_PUSH_OFF.read_text())["cost"]
+    assert data["cost"] < 0.6 * json.loads(PUSH_OFF_SLSQP.read_text())["cost"]
     goals = data["goals"]
     for name in ("H_back", "v_z_ref"):
         assert out.goals[name] == pytest.approx(goals[name], rel=0.0101), name

@@ -7,47 +7,52 @@ since take-off) with the take-off state they were found for, they drive the eq. 
 the same flight (``FlightConfig.trajectory``), which then reproduces the optimised motion.
 
 The showcase's file, ``drakesynth/studies/data/showcase_flight.json``, is a tucked flight
-from the packaged push-off's take-off (drakesynth.studies.push_off_programs: the touchdown
-inside the tumbling ranges) with every hinge in its range, the knee flexed at least 2 rad
-from knot 10 to 32 (0.22-0.71 s), the total positive joint power bounded and every hinge's
-rate at the landing within 30 rad/s. It was made by three solves, each from the previous
-one's file (the take-off is the packaged push-off's by default; 41 knots)::
+from the packaged push-off's take-off (drakesynth.studies.push_off_programs: the COBYQA
+push-off from the touchdown inside the tumbling ranges; the pelvis leans 20 deg back at
+take-off) with every hinge in its range, the knee and the hip flexed at least 2 rad from
+knot 10 to 32 (0.24-0.76 s), the total positive joint power bounded and every hinge's rate
+at the landing within 30 rad/s. The landing's pitch is 4.0139 turns from upright within
+2 deg (``--rotations`` counts from upright: from the 20 deg lean that is 3.95-3.97 turns,
+inside 4 +- 0.05 and upright within 10 deg). It was made by four solves, each from the
+previous one's file (the take-off is the packaged push-off's by default; 41 knots)::
 
     python systems/optimize_flight.py --out results/f0 --anatomical-ranges \
-        --torque-scale 2.5 --upright-tolerance 5 --refinements 0 --save-programs f0.json
+        --rotations 4.0167 --upright-tolerance 3 --torque-scale 2.5 --refinements 0 \
+        --save-programs f0.json
     python systems/optimize_flight.py --out results/f1 --anatomical-ranges \
-        --warm-programs f0.json --tuck 10 32 2.0 --torque-scale 3.5 \
-        --power-continuation 15000 --power-limit 10000 --upright-tolerance 5 \
-        --landing-rate 30 --save-programs f1.json
+        --rotations 4.0167 --upright-tolerance 3 --warm-programs f0.json \
+        --tuck 10 32 2.0 --torque-scale 3.5 --power-continuation 15000 \
+        --power-limit 10000 --landing-rate 30 --save-programs f1.json
     python systems/optimize_flight.py --out results/f2 --anatomical-ranges \
-        --range-margin 0.03 --warm-programs f1.json --tuck 10 32 2.0 --continuation \
-        --torque-scale 2.5 --power-limit 9000 --upright-tolerance 5 --landing-rate 30 \
+        --range-margin 0.03 --rotations 4.0139 --upright-tolerance 2 \
+        --warm-programs f1.json --tuck 10 32 2.0 --continuation 3 --torque-scale 2.5 \
+        --power-limit 9500 --landing-rate 30 --refinements 1 --max-iterations 800 \
+        --save-programs f2.json
+    python systems/optimize_flight.py --out results/f3 --anatomical-ranges \
+        --range-margin 0.03 --rotations 4.0139 --upright-tolerance 2 \
+        --warm-programs f2.json --tuck 10 32 2.0 2.0 --continuation 3 --torque-scale 2.5 \
+        --power-limit 9500 --landing-rate 30 --refinements 1 --max-iterations 800 \
         --save-programs showcase_flight.json
 
-Measured: the first, warm-started from the hand-set tuck, solved 100 ... 3.5 x and stopped
-at IPOPT's iteration limit at 2.5 x, so ``f0.json`` holds 3.5 x (synthesis 3.47 x, 28.4 kW:
-no power bound). The second solved the continuation 100 ... 5 x at the power bounds (the
-10 x stage's programs synthesised at 12.4 x and were not written), then 3.5 x: 6 solves,
-387 s with another solve on the second core; synthesis 2.92 x, 10.35 kW. The third (218
-iterations, 168 s): synthesis 2.54 x (knee, holding the tuck), 9.58 kW, landing 5.4 deg from
-upright, the foot arch relaxed over 0.15 s. Without ``--tuck`` the same power-bounded solves
-straightened the knee and held a pike (knee -0.1 rad): 2 x synthesised at 1.87 x, 8.6 kW.
+Measured: the first solved 100 ... 3.5 x and then 2.5 x (245 iterations, 211 s in all;
+no tuck, no power bound: synthesis 1.71 x at 17.9 kW). The second, 100 x at 15 and 10 kW,
+then 10 ... 3.5 x (917 s): synthesis 3.37 x, 10.07 kW, landing 9.0 deg in the OCP but
+10.6 deg in the main job's synthesis (the OCP sits on its upright bound and the synthesis
+turns 0.005 more), hence the tighter landing after it. The third (3 x, then 2.5 x; 78 s):
+synthesis 2.54 x, 7.4 kW, but with the knee alone held the hip opened to +0.1 rad in the
+middle of the tuck and flexed again (0.65-0.8 s). The fourth holds the hip too (34 s):
+synthesis 2.51 x (the OCP's knots 2.50: knee, hip and lumbar), 5.9 kW, the foot arch
+relaxed over 0.2 s. Before, from 2.5 x at 9 kW the second's programs stopped at IPOPT's
+500-iteration limit, and a tuck solved directly from the hand-set one (no first solve)
+stopped there at 2.5 x.
 
-``showcase_flight_grip.json`` (``python systems/somersault.py --grip``) is the same tuck held
-with the hands on the shins over knots 10-32 (the grip force a decision variable of the OCP,
-applied by the synthesis as a known internal force, drakesynth.phases.grip_force), found
-from ``f0.json`` by::
-
-    python systems/optimize_flight.py --out results/g --anatomical-ranges \
-        --range-margin 0.03 --warm-programs f0.json --tuck 10 32 2.0 --grip 10 32 \
-        --continuation 100 --torque-scale 10 --power-continuation 15000 \
-        --power-limit 10000 --upright-tolerance 5 --landing-rate 30 \
-        --save-programs showcase_flight_grip.json
-
-(10 x stopped at the iteration limit, then solved after 31.6 x: synthesis 3.43 x, 9.38 kW,
-the grip up to 1038 N for 0.50 s). Lower scales failed: from it 7 x synthesised at 5.25 x,
-5 x and 5.9 x stopped at the iteration limit, and 3.5 x solved at the knots (2.19 x) but
-synthesised at 3.23 x and 17.7 kW (not saved).
+``flight_slsqp.json`` and ``flight_slsqp_grip.json`` are the flights of the SLSQP push-off's
+take-off (``push_off_slsqp.json``, the showcase before; run them with ``python
+systems/somersault.py --push-off-programs drakesynth/studies/data/push_off_slsqp.json
+--flight-programs drakesynth/studies/data/flight_slsqp.json``): the same first three
+solves with the default ``--rotations 4 --upright-tolerance 5`` (the knee-only tuck; f1 at
+3.5 x and 10 kW synthesised at 2.92 x and 10.35 kW, the last at 2.5 x and 9 kW at 2.54 x and
+9.58 kW), and a grip flight at 10 x (synthesis 3.43 x, 9.38 kW, the grip up to 1038 N).
 """
 
 from __future__ import annotations
@@ -71,6 +76,8 @@ ARCH_RELAX = 0.3
 SHOWCASE_FILE = Path(__file__).parent / "data" / "showcase_flight.json"
 #: the showcase's flight with the hands gripping the shins over the tuck
 SHOWCASE_GRIP_FILE = SHOWCASE_FILE.with_name("showcase_flight_grip.json")
+#: the flights from the take-off of the SLSQP push-off (studies.push_off_programs.PUSH_OFF_SLSQP)
+SLSQP_FLIGHT_FILES = tuple(SHOWCASE_FILE.with_name(f"flight_slsqp{s}.json") for s in ("", "_grip"))
 
 
 def programs_from_knots(names, t, q, v, a) -> dict:

@@ -2,69 +2,63 @@
 
 ``drakesynth/studies/data/showcase_push_off.json`` holds the quartic-span parameters (METHOD.md
 section 6; names as in ``drakesynth.optimize.push_off_problem.configure``) and the touchdown
-they were found for: the take-off the 4-rotation flight needs with the least peak torque ratio
-the optimisation reached. The main job's push-off runs them from that touchdown on the phase's
-clock up to the take-off event.
+they were found for; the main job's push-off runs them from that touchdown on the phase's
+clock up to the take-off event. The touchdown lies inside the published tumbling ranges
+(drakesynth.outputs.tumbling_ranges): CoM velocity (-4.6, -0.8) m/s, central momentum 125
+kg m^2/s, so the momentum can fall in contact (the paper's Fig. 7).
 
-The touchdown lies inside the published tumbling ranges (drakesynth.outputs.tumbling_ranges):
-CoM velocity (-4.6, -0.8) m/s, central momentum 125 kg m^2/s, above the 120 the flight needs,
-so the momentum falls in contact (the paper's Fig. 7). The file was found in 18 min on one
-core by (the command its ``regenerate`` entry keeps)::
+Two files, both from that touchdown:
+
+* ``push_off_slsqp.json`` (:data:`PUSH_OFF_SLSQP`, the showcase's push-off before): SLSQP
+  from ``push_off_slsqp_start.json`` (the random draw nearest the take-off goals among 47
+  from that touchdown, peak 9.51 x), 18 min on one core, by the command its ``regenerate``
+  entry keeps::
 
     python systems/optimize_push_off.py --out <folder> \
-        --start drakesynth/studies/data/showcase_push_off_start.json \
+        --start drakesynth/studies/data/push_off_slsqp_start.json \
         --touchdown -4.6 -0.8 125 --foot-pitch -0.556754 \
         --param contact_time=0.1:0.23:0.02 --param touchdown_rates.knee=0:12:2 \
         --param touchdown_rates.hip=-4:12:2 --param touchdown.foot_pitch=-0.7:-0.2:0.1 \
         --param touchdown_rates.ankle=-4:8:2 --max-evaluations 200 --max-iterations 30
 
-(201 syntheses; peak torque ratio 9.51 -> 5.80, the lumbar 2 ms after touchdown; every
-take-off goal met). ``showcase_push_off_start.json`` is the random draw nearest the take-off
-goals among 47 from that touchdown (uniform over contact time, crouch fraction, the touchdown
-rates of knee, hip and ankle, the crouch knee and hip, the take-off ankle and knee and the foot
-pitch). From there the previous showcase's programs (found from the slower touchdown
-(-3.81, -0.5) m/s, H 49.4, whose momentum rose in contact) hit the platform at 12.6 body
-weights and took off after 0.08 s. ``--start drakesynth/studies/data/showcase_push_off.json``
-with the same options but no ``--foot-pitch`` continues from the packaged file (its foot pitch
-is one of its parameters; ``--foot-pitch`` would override it). Measured from the same start with the
-take-off v_z raised to 4.12 m/s (``--v-z 4.12``, 251 syntheses): 5.98 at best. The flight
-programs of its take-off are ``showcase_flight.json`` (drakesynth.studies.flight_programs says
-how they were made).
+  (201 syntheses; 9.51 -> 5.80, the lumbar 2 ms after touchdown; every take-off goal met:
+  H 120.1, v_z 4.03 m/s). SLSQP with its finite differences stopped there (the peak cost is
+  not smooth); with the take-off v_z raised to 4.12 m/s, 5.98 at best (251 syntheses). Its
+  flight is ``flight_slsqp.json`` (drakesynth.studies.flight_programs).
+* ``showcase_push_off.json`` (:data:`SHOWCASE_PUSH_OFF`, the default): 3.25 x, four COBYQA
+  stages (``--solver cobyqa``: one synthesis per point, no finite differences of the peak),
+  each started from the one before (``<A>``... the output folders):
 
-``push_off_cobyqa.json`` (:data:`PUSH_OFF_COBYQA`) is a push-off from the same touchdown at
-3.25 x instead of 5.80 x, found by four COBYQA stages (``--solver cobyqa``: one synthesis per
-point, no finite differences of the peak), each started from the one before. It is not the
-default: no optimised flight from its take-off passed the synthesis check yet (the main job
-then flies the hand-set tuck: ``python systems/somersault.py --push-off-programs
-drakesynth/studies/data/push_off_cobyqa.json``). The stages, as they ran (``<A>``... the
-output folders):
+  1. from ``push_off_slsqp.json``, its bounds: 5.80 -> 3.87 (200 syntheses)::
 
-1. from the packaged file, its bounds: 5.80 -> 3.87 (200 syntheses)::
+      python systems/optimize_push_off.py --out <A> --solver cobyqa \
+          --start drakesynth/studies/data/push_off_slsqp.json --touchdown -4.6 -0.8 125 \
+          --param contact_time=0.1:0.23:0.02 --param touchdown_rates.knee=0:12:2 \
+          --param touchdown.foot_pitch=-0.7:-0.2:0.1 --param touchdown_rates.ankle=-4:8:2 \
+          --param touchdown_rates.hip=-4:12:2 --max-evaluations 200 --max-iterations 400
 
-    python systems/optimize_push_off.py --out <A> --solver cobyqa \
-        --start drakesynth/studies/data/showcase_push_off.json --touchdown -4.6 -0.8 125 \
-        --param contact_time=0.1:0.23:0.02 --param touchdown_rates.knee=0:12:2 \
-        --param touchdown.foot_pitch=-0.7:-0.2:0.1 --param touchdown_rates.ankle=-4:8:2 \
-        --param touchdown_rates.hip=-4:12:2 --max-evaluations 200 --max-iterations 400
+  2. ``--start <A>/push_off_parameters.json``, the bounds that held it widened
+     (``touchdown_rates.hip=-4:16:2 crouch_posture.hip=-0.9:0:0.2
+     crouch_posture.knee=0.3:1.4:0.2``), 250 syntheses: 3.87 -> 3.71 (``<C>``);
+  3. ``--start <C>/...``, the hinges' rates at the crouch knot free (before, every hinge came
+     to rest there: ``crouch_rates.<ankle|knee|hip|lumbar|shoulder>=-8:8:2``) and
+     ``crouch_posture.thoracic=-0.3:0.3:0.2``, 300 syntheses: 3.71 -> 3.17 (``<F>``). Its
+     take-off leans 25 deg back (the pelvis), so its optimised flight landed upright after
+     3.944 rotations, outside 4 +- 0.05;
+  4. ``--start <F>/...``, ``takeoff_posture.hip=-0.4:0.35:0.1
+     takeoff_posture.lumbar=-0.3:0.5:0.1 --v-z 4.4 --takeoff-pitch 5 20``, 250 syntheses:
+     3.17 -> 3.25, the file (its ``regenerate`` entry is the whole command). It takes off
+     leaning 20 deg back at v_z 4.46 m/s with H 108.9 (the longer flight needs less; with
+     5-15 deg at v_z 4.03 no point met the goals in 209 syntheses: the rotation in contact
+     goes with the momentum). Its flight is ``showcase_flight.json``.
 
-2. ``--start <A>/push_off_parameters.json``, the bounds that held it widened
-   (``touchdown_rates.hip=-4:16:2 crouch_posture.hip=-0.9:0:0.2
-   crouch_posture.knee=0.3:1.4:0.2``), 250 syntheses: 3.87 -> 3.71 (``<C>``);
-3. ``--start <C>/...``, the hinges' rates at the crouch knot free (before, every hinge came
-   to rest there: ``crouch_rates.<ankle|knee|hip|lumbar|shoulder>=-8:8:2``) and
-   ``crouch_posture.thoracic=-0.3:0.3:0.2``, 300 syntheses: 3.71 -> 3.17 (``<F>``). Its
-   take-off leans 25 deg back (the pelvis), so its optimised flight landed upright after
-   3.944 rotations, outside 4 +- 0.05;
-4. ``--start <F>/...``, ``takeoff_posture.hip=-0.4:0.35:0.1 takeoff_posture.lumbar=-0.3:0.5:0.1
-   --v-z 4.4 --takeoff-pitch 5 20``, 250 syntheses: 3.17 -> 3.25, the file (its
-   ``regenerate`` entry is the whole command). It takes off leaning 20 deg back at v_z 4.46
-   m/s with H 108.9 (the longer flight needs less; with 5-15 deg at v_z 4.03 no point met
-   the goals in 209 syntheses: the rotation in contact goes with the momentum).
+  Measured alongside: stage 2 with the power in the cost (``--power-ref 10000``) reached
+  3.83 at best (38 kW, binding with the torques); stage 3 with the ankle held inside its
+  range (take-off ankle at most 0.87 rad) met no goal in 34 syntheses (v_z 2.6-3.1 m/s): the
+  push needs the ankle past its typical range.
 
-Measured alongside: stage 2 with the power in the cost (``--power-ref 10000``) reached 3.83
-at best (38 kW, binding with the torques); stage 3 with the ankle held inside its range
-(take-off ankle at most 0.87 rad) met no goal in 34 syntheses (v_z 2.6-3.1 m/s): the push
-needs the ankle past its typical range.
+``optimize_push_off.py``'s default goals are still the SLSQP file's take-off
+(drakesynth.optimize.push_off_problem.SHOWCASE_TAKEOFF); the COBYQA chain set its own.
 """
 
 from __future__ import annotations
@@ -72,8 +66,8 @@ from __future__ import annotations
 from pathlib import Path
 
 SHOWCASE_PUSH_OFF = Path(__file__).parent / "data" / "showcase_push_off.json"
-#: the COBYQA chain's push-off from the same touchdown (module doc): not the default
-PUSH_OFF_COBYQA = SHOWCASE_PUSH_OFF.with_name("push_off_cobyqa.json")
+#: the SLSQP push-off from the same touchdown, the COBYQA chain's start (module doc)
+PUSH_OFF_SLSQP = SHOWCASE_PUSH_OFF.with_name("push_off_slsqp.json")
 
 
 def push_off_config(path: Path | None = SHOWCASE_PUSH_OFF, base=None):
