@@ -46,6 +46,22 @@ relaxed over 0.2 s. Before, from 2.5 x at 9 kW the second's programs stopped at 
 500-iteration limit, and a tuck solved directly from the hand-set one (no first solve)
 stopped there at 2.5 x.
 
+``showcase_flight_grip.json`` (``python systems/somersault.py --grip``) is the same tuck held
+with the hands on the shins over knots 10-32 (the grip force a decision variable of the OCP,
+applied by the synthesis as a known internal force, drakesynth.phases.grip_force), solved
+from the showcase's file in one step (22 iterations, 27 s)::
+
+    python systems/optimize_flight.py --out results/g --anatomical-ranges \
+        --range-margin 0.03 --rotations 4.0139 --upright-tolerance 2 \
+        --warm-programs showcase_flight.json --tuck 10 32 2.0 2.0 --grip 10 32 \
+        --continuation --torque-scale 2.0 --power-limit 9500 --landing-rate 30 \
+        --max-iterations 600 --save-programs showcase_flight_grip.json
+
+(synthesis 2.06 x, 7.2 kW, the grip up to 371 N at the knots). From it 1.75 x and 1.25 x
+stopped at the 600-iteration limit; the grip from the third solve's file (the hip opening
+mid-tuck) stopped there at 3.5 x, and from the fourth's through 10 and 5 x it solved 3.5 x
+with the grip hardly used (30 N).
+
 ``flight_slsqp.json`` and ``flight_slsqp_grip.json`` are the flights of the SLSQP push-off's
 take-off (``push_off_slsqp.json``, the showcase before; run them with ``python
 systems/somersault.py --push-off-programs drakesynth/studies/data/push_off_slsqp.json
