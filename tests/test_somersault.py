@@ -193,6 +193,23 @@ def test_the_grip_flight_holds_the_tuck_with_the_hands_on_the_shins(tmp_path):
     assert power <= 10e3  # measured 7.19 kW
 
 
+def test_the_previous_showcase_runs_from_its_kept_files(tmp_path):
+    """The SLSQP push-off and its flight, kept beside the default (the README's command):
+    the flight flies its optimised programs from that push-off's take-off (not the hand-set
+    tuck) and lands its four rotations upright (measured 3.977, 5.4 deg, 5.80 x)."""
+    from drakesynth.studies.flight_programs import SLSQP_FLIGHT_FILES
+    from drakesynth.studies.push_off_programs import PUSH_OFF_SLSQP
+
+    summary = run(tmp_path / "slsqp", progress=None, push_off_programs=PUSH_OFF_SLSQP,
+                  flight_programs=SLSQP_FLIGHT_FILES[0])  # fmt: skip
+    assert summary["push_off_programs"] == "optimised (push_off_slsqp.json)"
+    assert summary["flight_programs"] == "optimised (flight_slsqp.json)"
+    assert summary["rotations"] == pytest.approx(4.0, abs=0.05)
+    assert abs(summary["pelvis_pitch_landing_deg"]) <= 10.0
+    largest = max(t["peak_ratio"] for t in summary["plausibility"]["torques"].values())
+    assert largest == pytest.approx(json.loads(PUSH_OFF_SLSQP.read_text())["cost"], rel=0.02)
+
+
 def test_every_output_exists_parses_and_agrees(study):
     out, summary = study
     for name in ("motion.csv", "motion.npz", "kinematics.mot", "summary.json", "replay.html"):
