@@ -121,6 +121,9 @@ def main(argv=None):
         metavar=("LO", "HI"),
         help="the take-off's pelvis pitch within [LO, HI] deg (backward +)",
     )
+    parser.add_argument("--takeoff-v-x", type=float, nargs=2, metavar=("LO", "HI"),
+                        help="the take-off's horizontal CoM velocity within [LO, HI] m/s "
+                        "(backward -): the push-off brakes the travel")  # fmt: skip
     parser.add_argument("--tiny", action="store_true", help="the reduced problem of the tests")
     parser.add_argument("--no-replay", action="store_true")
     args = parser.parse_args(argv)
@@ -146,9 +149,13 @@ def main(argv=None):
     pitch = None if args.takeoff_pitch is None else [math.radians(x) for x in args.takeoff_pitch]
     if pitch is not None and not (all(map(math.isfinite, pitch)) and pitch[0] < pitch[1]):
         parser.error(f"--takeoff-pitch: need LO < HI in deg, got {args.takeoff_pitch}")
+    v_x = args.takeoff_v_x
+    if v_x is not None and not (all(map(math.isfinite, v_x)) and v_x[0] < v_x[1]):
+        parser.error(f"--takeoff-v-x: need LO < HI in m/s, got {v_x}")
     problem = reduced_problem(cost=args.cost) if args.tiny else default_problem(
         args.rotations, args.v_z, cost=args.cost, start=start, parameters=parameters,
-        power_ref=args.power_ref, touchdown=touchdown, pitch_band=pitch)  # fmt: skip
+        power_ref=args.power_ref, touchdown=touchdown, pitch_band=pitch,
+        v_x_band=v_x)  # fmt: skip
     print(f"push-off program optimisation: {len(problem.parameters)} parameters, goals "
           + ", ".join(f"{g.name} = {g.target:.4g}" for g in problem.goals)
           + f", cost {problem.cost}, solver {args.solver}")  # fmt: skip

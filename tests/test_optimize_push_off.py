@@ -181,6 +181,25 @@ def test_takeoff_pitch_is_the_pelvis_angle_from_upright_and_a_goal_band():
                          pitch_band=(0.3, 0.1))  # fmt: skip
 
 
+def test_takeoff_v_x_band_is_a_goal_on_the_horizontal_com_velocity():
+    """The band (-3.5, -2.5) m/s: target its middle, -3.0, to half its width, 0.5 m/s; the
+    ballistic record's v_x -0.5 lies 5 widths above it (a sign error would put it inside)."""
+    from drakesynth.optimize.push_off_problem import push_off_problem
+
+    params = [("contact_time", 0.1, 0.2, 0.02)]
+    pb = push_off_problem(params, {"H_back": 100.0}, v_x_band=(-3.5, -2.5))
+    goal = pb.goals[-1]
+    assert goal.name == "v_x" and goal.target == pytest.approx(-3.0)
+    assert goal.width == pytest.approx(0.5)
+    out = takeoff_outcome(_ballistic_record(np.linspace(0.0, 0.05, 11)), ("lumbar",), 1.0, 30.0)
+    assert goal.error(out.goals["v_x"]) == pytest.approx(5.0)
+    assert abs(goal.error(-2.6)) <= goal.tol < abs(goal.error(-2.4))
+    with pytest.raises(ValueError, match="the take-off v_x band needs finite lo < hi"):
+        push_off_problem(params, {"H_back": 100.0}, v_x_band=(-2.5, -3.5))
+    with pytest.raises(ValueError, match="v_x is given both as a target and as a band"):
+        push_off_problem(params, {"v_x": -3.0}, v_x_band=(-3.5, -2.5))
+
+
 def test_power_term_is_the_total_positive_power_over_its_reference():
     """power columns: lumbar +3 kW, hip -2 kW (negative: not counted), knee +1 kW at the last
     sample; ratio to 8 kW = 0.5, and the torques' terms are unchanged by it."""
@@ -420,6 +439,7 @@ def test_study_folder_has_figures_replay_and_start(tiny_study):
         (["--touchdown", "-4.6", "0.8", "125"], "--touchdown: need finite VX VZ H with VZ < 0"),
         (["--foot-pitch", "1.2"], "--foot-pitch: the foot pitch must lie in [-0.9, 0.3] rad"),
         (["--takeoff-pitch", "15", "5"], "--takeoff-pitch: need LO < HI in deg"),
+        (["--takeoff-v-x", "-2", "-3"], "--takeoff-v-x: need LO < HI in m/s"),
     ],
 )
 def test_script_bad_input_exits_2(args, message, capsys, tmp_path):

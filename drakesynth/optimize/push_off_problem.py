@@ -187,7 +187,7 @@ def takeoff_for_rotations(rotations: float, v_z: float | None = None, ref=None) 
 
 def push_off_problem(parameters, targets: dict, base=None, cost="peak", tol=0.005,
                      z_ref=None, max_wall=300.0, power_ref=None,
-                     pitch_band=None) -> ProgramProblem:  # fmt: skip
+                     pitch_band=None, v_x_band=None) -> ProgramProblem:  # fmt: skip
     """A ProgramProblem on the push-off ``base`` (default PushOffConfig()).
 
     ``parameters``: list of (name, lower, upper, scale); the start is the base's value
@@ -196,7 +196,9 @@ def push_off_problem(parameters, targets: dict, base=None, cost="peak", tol=0.00
     ``power_ref`` [W]: the peak cost also bounds the total positive joint power over it (the
     term "power"), so the largest ratio to a human bound, torque or power, is minimised.
     ``pitch_band`` (lo, hi) [rad]: the take-off's pelvis pitch within it (the goal
-    ``pelvis_pitch``, its middle to half its width)."""
+    ``pelvis_pitch``, its middle to half its width). ``v_x_band`` (lo, hi) [m/s]: the
+    take-off's horizontal CoM velocity within it (the goal ``v_x``, the same way): how much of
+    the touchdown's travel the push-off brakes."""
     from drakesynth.phases.support import PushOffConfig
 
     base = base or PushOffConfig()
@@ -207,11 +209,15 @@ def push_off_problem(parameters, targets: dict, base=None, cost="peak", tol=0.00
     if unknown:
         raise ValueError(f"unknown take-off goals {sorted(unknown)}; use H_back, v_x, v_z_ref")
     goals = [Goal(n, float(t), tol) for n, t in targets.items()]
-    if pitch_band is not None:
-        lo, hi = (float(x) for x in pitch_band)
+    for name, what, band in (("pelvis_pitch", "pitch", pitch_band), ("v_x", "v_x", v_x_band)):
+        if band is None:
+            continue
+        if name in targets:
+            raise ValueError(f"the take-off {what} is given both as a target and as a band")
+        lo, hi = (float(x) for x in band)
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ValueError(f"the take-off pitch band needs finite lo < hi, got {lo}, {hi}")
-        goals.append(Goal("pelvis_pitch", 0.5 * (lo + hi), 1.0, 0.5 * (hi - lo)))
+            raise ValueError(f"the take-off {what} band needs finite lo < hi, got {lo}, {hi}")
+        goals.append(Goal(name, 0.5 * (lo + hi), 1.0, 0.5 * (hi - lo)))
     if power_ref is not None and not (math.isfinite(power_ref) and power_ref > 0):
         raise ValueError(f"power_ref must be a positive power in W, got {power_ref}")
     forward = PushOffForward(base, z_ref=SHOWCASE_TAKEOFF["z_cm"] if z_ref is None else z_ref,

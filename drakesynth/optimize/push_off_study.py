@@ -88,7 +88,7 @@ def parameter_specs(parameters) -> list:
 
 def default_problem(rotations=4.0, v_z=None, cost="peak", parameters=None, max_wall=300.0,
                     tol=0.01, start=None, power_ref=None, touchdown=None,
-                    pitch_band=None):  # fmt: skip
+                    pitch_band=None, v_x_band=None):  # fmt: skip
     """From the showcase's touchdown: the take-off the flight needs for ``rotations``, each
     goal to ``tol`` (relative; 1 %: a first run at 0.5 % had SLSQP's iterates at -1.0 %
     on H_back while the cost fell, so within its budget only the start met the band).
@@ -98,14 +98,14 @@ def default_problem(rotations=4.0, v_z=None, cost="peak", parameters=None, max_w
     ``touchdown``: name -> value of ``touchdown.<v_x|v_z|H_back|foot_pitch>``, applied after
     ``start``. ``power_ref`` [W]: the total positive joint power enters the peak cost as its
     ratio to it (push_off_problem); ``pitch_band`` (lo, hi) [rad] bounds the take-off's pelvis
-    pitch (push_off_problem)."""
+    pitch and ``v_x_band`` (lo, hi) [m/s] its horizontal CoM velocity (push_off_problem)."""
     from drakesynth.phases.support import PushOffConfig
 
     targets = takeoff_for_rotations(rotations, v_z)
     base = configure(configure(PushOffConfig(), start or {}), touchdown or {})
     return push_off_problem(parameters or DEFAULT_PARAMETERS, targets, base=base, cost=cost,
                             tol=tol, max_wall=max_wall, power_ref=power_ref,
-                            pitch_band=pitch_band)  # fmt: skip
+                            pitch_band=pitch_band, v_x_band=v_x_band)  # fmt: skip
 
 
 #: The reduced problem of the tests: two knot parameters, one goal (H_back 3 % below the start
