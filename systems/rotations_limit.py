@@ -69,7 +69,8 @@ def run(config: LimitConfig, out: Path, progress=print) -> dict:
                 )
         summary = dict(
             study="least peak torque ratio against the number of tucked rotations",
-            config=config_dict(config), takeoff_goals=takeoff_targets(config.rotations),
+            config=config_dict(config),
+            takeoff_goals=takeoff_targets(config.rotations, config.v_z),
             rows=summary_rows(rows), wall_time_s=time.perf_counter() - begin,
         )  # fmt: skip
         (stage / "summary.json").write_text(summary_json(summary))
@@ -104,6 +105,11 @@ def main(argv=None):
     parser.add_argument("--foot-pitch", type=float, default=None, help="touchdown [rad]")
     parser.add_argument("--param", action="append", default=[], metavar="NAME=LO:HI:SCALE",
                         help="re-bound or add a push-off parameter")  # fmt: skip
+    parser.add_argument("--solver", choices=("slsqp", "cobyqa"), default=LimitConfig.solver,
+                        help="the push-off's solver")  # fmt: skip
+    parser.add_argument("--v-z", type=float, default=None, help="take-off v_z [m/s]")
+    parser.add_argument("--takeoff-pitch", type=float, nargs=2, metavar=("LO", "HI"),
+                        help="the take-off's pelvis pitch within [LO, HI] deg")  # fmt: skip
     parser.add_argument("--tiny", action="store_true", help="the reduced problems of the tests")
     args = parser.parse_args(argv)
     check_out_dir(parser, args.out)
@@ -113,6 +119,11 @@ def main(argv=None):
         parser.error("--max-evaluations must be >= 1 and --knots >= 5")
     if not args.tiny and args.start is not None and not args.start.is_file():
         parser.error(f"--start {args.start}: no such file; give a push_off_parameters.json")
+    if args.v_z is not None and not (math.isfinite(args.v_z) and args.v_z > 0):
+        parser.error("--v-z must be > 0 (an upward take-off)")
+    pitch = args.takeoff_pitch
+    if pitch is not None and not (all(map(math.isfinite, pitch)) and pitch[0] < pitch[1]):
+        parser.error(f"--takeoff-pitch: need LO < HI in deg, got {pitch}")
     grip = tuple(args.grip) if args.grip else None
     if grip and not 0 < grip[0] < grip[1] < args.knots - 1:
         parser.error(f"--grip {grip[0]} {grip[1]}: need 0 < FIRST < LAST < {args.knots - 1}")
@@ -134,7 +145,9 @@ def main(argv=None):
         parser.error(f"--touchdown/--foot-pitch/--param: {err}")
     config = LimitConfig(rotations=tuple(args.rotations), start=args.start, grip=grip, tuck=tuck,
                          max_evaluations=args.max_evaluations, knots=args.knots,
-                         touchdown=touchdown or None, params=tuple(args.param))  # fmt: skip
+                         touchdown=touchdown or None, params=tuple(args.param),
+                         solver=args.solver, v_z=args.v_z,
+                         takeoff_pitch_deg=None if pitch is None else tuple(pitch))  # fmt: skip
     if args.tiny:
         config = LimitConfig(rotations=tuple(args.rotations), max_iterations=2,
                              max_evaluations=args.max_evaluations, knots=15,

@@ -4,6 +4,7 @@ and the packaged push-off programs (drakesynth.studies.push_off_programs)."""
 from __future__ import annotations
 
 import json
+import math
 
 import matplotlib
 import numpy as np
@@ -48,7 +49,10 @@ def test_the_figure_draws_push_off_flight_and_their_larger():
      (["--param", "knee=0:1:1"], "unknown push-off parameter 'knee'"),
      (["--start", "BADBOUNDS"], "bounds"),
      (["--tuck", "10", "50", "2"], "--tuck ends at knot 50; the flight has --knots 41"),
-     (["--tuck", "10", "30", "2.7"], "--tuck: FlightGoal.tuck must be")],
+     (["--tuck", "10", "30", "2.7"], "--tuck: FlightGoal.tuck must be"),
+     (["--v-z", "-1"], "--v-z must be > 0"),
+     (["--takeoff-pitch", "20", "5"], "--takeoff-pitch: need LO < HI in deg"),
+     (["--solver", "newton"], "invalid choice: 'newton'")],
 )  # fmt: skip
 def test_command_line_errors(argv, message, tmp_path, capsys):
     if "BADBOUNDS" in argv:  # a parameter file whose bounds entry is not [lower, upper, scale]
@@ -78,6 +82,27 @@ def test_the_touchdown_and_parameters_reach_the_push_off_problem():
     assert set(params) == set(recorded) and params["touchdown_rates.hip"].upper == 16.0
     ct = params["contact_time"]  # 0.153 s: below DEFAULT_PARAMETERS' 0.17, not clipped
     assert (ct.lower, ct.start) == (0.1, push_off_config().contact_time) and ct.start < 0.17
+
+
+def test_the_take_off_v_z_and_pitch_band_set_the_push_off_goals():
+    """From v_z 4.4 m/s the flight is longer than the SLSQP showcase's 4.03 m/s, so N turns need
+    H = 120.14 (N / 4) (4.03 / 4.4): 110.04 for four (the packaged COBYQA file's goal), 55.02
+    for two; the pitch band 5-20 deg is the goal 12.5 deg to 7.5 deg."""
+    from drakesynth.studies.rotations_limit import (
+        LimitConfig,
+        push_off_problem_for,
+        takeoff_targets,
+    )
+
+    config = LimitConfig(v_z=4.4, takeoff_pitch_deg=(5.0, 20.0), solver="cobyqa")
+    goals = {g.name: g for g in push_off_problem_for(4.0, config).goals}
+    recorded = json.loads(SHOWCASE_PUSH_OFF.read_text())["goals"]
+    assert goals["H_back"].target == pytest.approx(recorded["H_back"], rel=1e-12)
+    assert goals["v_z_ref"].target == 4.4
+    assert goals["pelvis_pitch"].target == pytest.approx(math.radians(12.5))
+    assert goals["pelvis_pitch"].width == pytest.approx(math.radians(7.5))
+    assert takeoff_targets([2.0], 4.4)["2"]["H_back"] == pytest.approx(120.14 * 0.5 * 4.03 / 4.4)
+    assert "pelvis_pitch" not in {g.name for g in push_off_problem_for(4.0, LimitConfig()).goals}
 
 
 def test_the_packaged_push_off_programs_configure_the_push_off():

@@ -18,6 +18,7 @@ The whole motion's least reachable ratio is the larger of the two. Both are loca
 from __future__ import annotations
 
 import dataclasses
+import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -70,6 +71,13 @@ class LimitConfig:
     #: (drakesynth.optimize.push_off_study.with_parameters), to the bounds the ``start``
     #: file records (drakesynth.optimize.push_off_files.load_bounds; else DEFAULT_PARAMETERS)
     params: tuple = ()
+    #: the push-off's solver (drakesynth.optimize.program_solvers.SOLVERS); with "cobyqa" its
+    #: first model alone takes 2 n + 1 of the ``max_evaluations`` syntheses
+    solver: str = "slsqp"
+    #: the take-off's v_z [m/s] (None: the SLSQP showcase's, push_off_problem.SHOWCASE_TAKEOFF)
+    v_z: float | None = None
+    #: (lo, hi) [deg]: the take-off's pelvis pitch within it (None: free)
+    takeoff_pitch_deg: tuple | None = None
     #: the reduced problems of the tests: the two-parameter push-off (its H_back goal scaled
     #: with N) and the flight at the scales given, on ``knots`` knots
     reduced: bool = False
@@ -85,8 +93,10 @@ def push_off_problem_for(rotations: float, config: LimitConfig):
     start = load_parameters(config.start) if config.start else None
     recorded = load_bounds(config.start) if config.start else None  # the file's own search
     parameters = with_parameters(recorded or DEFAULT_PARAMETERS, config.params)
-    return default_problem(rotations, start=start, touchdown=config.touchdown,
-                           parameters=parameters)  # fmt: skip
+    band = config.takeoff_pitch_deg
+    band = None if band is None else [math.radians(x) for x in band]
+    return default_problem(rotations, config.v_z, start=start, touchdown=config.touchdown,
+                           parameters=parameters, pitch_band=band)  # fmt: skip
 
 
 def flight_limit(x0, t0: float, rotations: float, config: LimitConfig, progress=None) -> dict:
@@ -145,7 +155,7 @@ def rotations_limit(config: LimitConfig, out: Path | None = None, progress=print
         if progress:
             progress(f"{n:g} rotations: push-off goals "
                      + ", ".join(f"{g.name} {g.target:.4g}" for g in problem.goals))  # fmt: skip
-        result = solve(problem, solver="slsqp", max_iterations=config.max_iterations,
+        result = solve(problem, solver=config.solver, max_iterations=config.max_iterations,
                        max_evaluations=config.max_evaluations, progress=progress)  # fmt: skip
         push = summary_of(result, problem)
         push_row = dict(target_reached=result.target_reached, violated=result.violated,
@@ -189,9 +199,9 @@ def _stage_lines(progress, rotations):
     return show
 
 
-def takeoff_targets(rotations) -> dict:
-    """N -> the take-off goals of its push-off problem (for the summary)."""
-    return {f"{n:g}": takeoff_for_rotations(n) for n in rotations}
+def takeoff_targets(rotations, v_z=None) -> dict:
+    """N -> the take-off goals (H_back, v_z_ref) of its push-off problem (for the summary)."""
+    return {f"{n:g}": takeoff_for_rotations(n, v_z) for n in rotations}
 
 
 def summary_rows(rows) -> list:
