@@ -148,6 +148,21 @@ def test_the_reduced_study_writes_both_optimisations_whole(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["limit"]  # no temporary left
 
 
+def test_a_take_off_too_slow_for_the_rotations_is_a_row_with_its_reason():
+    """The showcase flight's take-off at a third of its velocities (H 36, v_z 1.5 m/s) cannot
+    turn four times even opening at the last moment: the warm-start synthesis says so, and
+    the study records it instead of losing the rows before it."""
+    from drakesynth.studies.flight_programs import SHOWCASE_FILE
+    from drakesynth.studies.rotations_limit import LimitConfig, flight_limit
+
+    _, x0, _ = read_programs(SHOWCASE_FILE)
+    x0 = np.concatenate([x0[:16], x0[16:] / 3.0])
+    config = LimitConfig(knots=15, continuation=(100.0,))
+    flight = flight_limit(x0, 0.15, 4.0, config)
+    assert not flight["solved"] and flight["peak_ratio"] is None and flight["stages"] == []
+    assert "angular momentum is too small for 4.0 rotations" in flight["reason"]
+
+
 def test_the_flight_stages_are_shown_one_line_each_without_the_solver_ticks():
     from drakesynth.studies.rotations_limit import _stage_lines
 

@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drakesynth.errors import StudyError
 from drakesynth.model.torque_limits import peak_torque_ratio
 from drakesynth.optimize.flight_ocp import FlightGoal, FlightInfeasible, FlightOcpConfig
 from drakesynth.optimize.flight_study import CONTINUATION, optimise_flight
@@ -101,7 +102,8 @@ def push_off_problem_for(rotations: float, config: LimitConfig):
 
 def flight_limit(x0, t0: float, rotations: float, config: LimitConfig, progress=None) -> dict:
     """The flight OCP from take-off ``x0`` (16-DoF) down the torque scales of ``config``;
-    the lowest scale solved, its peak ratios and the stages."""
+    the lowest scale solved, its peak ratios and the stages. A take-off from which the
+    warm-start synthesis cannot reach the rotations is a row with its reason, not an error."""
     scales = [float(s) for s in config.continuation]
     ocp = FlightOcpConfig(knots=config.knots, torque_scale=scales[-1],
                           continuation=tuple(scales[:-1]), grip=config.grip,
@@ -117,6 +119,10 @@ def flight_limit(x0, t0: float, rotations: float, config: LimitConfig, progress=
 
     try:
         study = optimise_flight(x0, t0, goal, ocp, progress=progress, on_stage=keep)
+    except StudyError as err:  # no warm start: the take-off cannot give these rotations
+        return dict(solved=False, failed_at_scale=None, reason=str(err).splitlines()[0],
+                    lowest_scale=None, peak_ratio=None, peaks=None, stages=[],
+                    wall_time_s=time.perf_counter() - begin)  # fmt: skip
     except FlightInfeasible as err:
         stages, reached = getattr(err, "stages", []), getattr(err, "reached", None)
         failed = scales[len(stages)]
