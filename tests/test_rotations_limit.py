@@ -105,6 +105,16 @@ def test_the_take_off_v_z_and_pitch_band_set_the_push_off_goals():
     assert "pelvis_pitch" not in {g.name for g in push_off_problem_for(4.0, LimitConfig()).goals}
 
 
+def test_cobyqa_is_bounded_by_the_syntheses_and_slsqp_by_its_iterations():
+    """COBYQA's iterations are single syntheses after its first model's 2 n + 1 = 45 points:
+    20 of them stopped the 3-rotation push-off at 85 syntheses of its 150."""
+    from drakesynth.studies.rotations_limit import LimitConfig, push_iterations
+
+    assert push_iterations(LimitConfig(solver="cobyqa", max_evaluations=150)) == 150
+    assert push_iterations(LimitConfig(max_evaluations=150)) == 20
+    assert push_iterations(LimitConfig(solver="cobyqa", max_iterations=7)) == 7
+
+
 def test_the_packaged_push_off_programs_configure_the_push_off():
     data = json.loads(SHOWCASE_PUSH_OFF.read_text())
     cfg = push_off_config()

@@ -48,7 +48,9 @@ class LimitConfig:
     rotations: tuple = (2.0, 3.0, 4.0)
     #: push-off parameters to start every push-off optimisation from (None: PushOffConfig())
     start: Path | None = SHOWCASE_PUSH_OFF
-    max_iterations: int = 20
+    #: the push-off solver's iterations (None: 20 for SLSQP; for COBYQA, whose iterations
+    #: are single syntheses, ``max_evaluations`` bounds them)
+    max_iterations: int | None = None
     max_evaluations: int = 70  # push-off syntheses per rotation count (about 13 s each)
     knots: int = 41
     continuation: tuple = CONTINUATION + (1.0,)  # flight torque scales, largest first
@@ -161,7 +163,7 @@ def rotations_limit(config: LimitConfig, out: Path | None = None, progress=print
         if progress:
             progress(f"{n:g} rotations: push-off goals "
                      + ", ".join(f"{g.name} {g.target:.4g}" for g in problem.goals))  # fmt: skip
-        result = solve(problem, solver=config.solver, max_iterations=config.max_iterations,
+        result = solve(problem, solver=config.solver, max_iterations=push_iterations(config),
                        max_evaluations=config.max_evaluations, progress=progress)  # fmt: skip
         push = summary_of(result, problem)
         push_row = dict(target_reached=result.target_reached, violated=result.violated,
@@ -191,6 +193,13 @@ def rotations_limit(config: LimitConfig, out: Path | None = None, progress=print
                 f"flight {flight['peak_ratio']} (lowest scale {flight['lowest_scale']})"
             )
     return rows
+
+
+def push_iterations(config: LimitConfig) -> int:
+    """The push-off solver's iteration limit of ``config`` (LimitConfig.max_iterations)."""
+    if config.max_iterations is not None:
+        return config.max_iterations
+    return config.max_evaluations if config.solver == "cobyqa" else 20
 
 
 def _stage_lines(progress, rotations):
