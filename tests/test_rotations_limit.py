@@ -173,6 +173,19 @@ def test_a_take_off_too_slow_for_the_rotations_is_a_row_with_its_reason():
     assert "angular momentum is too small for 4.0 rotations" in flight["reason"]
 
 
+def test_the_failed_scale_counts_the_refined_stages_between_the_configured_ones():
+    """The 3-rotation flight solved 10, 7, 5, 3.5, 2.5, 2, 1.5, 1.25 and, refining before 1 x,
+    1.12, 1.18 and 1.06, then failed at 1 x: 11 stages for 10 scales (it was an IndexError)."""
+    from drakesynth.studies.rotations_limit import failed_scale
+
+    scales = [10.0, 7.0, 5.0, 3.5, 2.5, 2.0, 1.5, 1.25, 1.0]
+    solved = [(x, "ok") for x in [10.0, 7.0, 5.0, 3.5, 2.5, 2.0, 1.5, 1.25, 1.18, 1.12, 1.06]]
+    assert failed_scale(solved, scales) == 1.0
+    assert failed_scale(solved[:3], scales) == 3.5
+    assert failed_scale(solved[:4] + [(2.96, "ok")], scales) == 2.5  # a refinement before 2.5
+    assert failed_scale([], scales) == 10.0
+
+
 def test_the_flight_stages_are_shown_one_line_each_without_the_solver_ticks():
     from drakesynth.studies.rotations_limit import _stage_lines
 

@@ -127,7 +127,7 @@ def flight_limit(x0, t0: float, rotations: float, config: LimitConfig, progress=
                     wall_time_s=time.perf_counter() - begin)  # fmt: skip
     except FlightInfeasible as err:
         stages, reached = getattr(err, "stages", []), getattr(err, "reached", None)
-        failed = scales[len(stages)]
+        failed = failed_scale(stages, scales)
         out = dict(solved=False, failed_at_scale=failed, reason=str(err).splitlines()[0])
         if reached is None:
             return out | dict(lowest_scale=None, peak_ratio=None, peaks=None,
@@ -142,6 +142,16 @@ def flight_limit(x0, t0: float, rotations: float, config: LimitConfig, progress=
     return dict(solved=True, failed_at_scale=None, reason=None, lowest_scale=scales[-1],
                 peak_ratio=max(peaks.values()), peaks=peaks, stages=study.stages,
                 wall_time_s=time.perf_counter() - begin, lowest=lowest)  # fmt: skip
+
+
+def failed_scale(stages, scales) -> float:
+    """The configured torque scale the continuation failed at: the first of ``scales``
+    (largest first) below the last solved stage's (``stages``: rows (scale, ...); refined
+    stages between two configured scales are among them), the first if none was solved."""
+    if not stages:
+        return scales[0]
+    last = stages[-1][0]
+    return next((s for s in scales if s < last * (1 - 1e-9)), scales[-1])
 
 
 def ocp_names():
