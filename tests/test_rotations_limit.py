@@ -174,8 +174,8 @@ def test_a_take_off_too_slow_for_the_rotations_is_a_row_with_its_reason():
 
 
 def test_the_failed_scale_counts_the_refined_stages_between_the_configured_ones():
-    """The 3-rotation flight solved 10, 7, 5, 3.5, 2.5, 2, 1.5, 1.25 and, refining before 1 x,
-    1.12, 1.18 and 1.06, then failed at 1 x: 11 stages for 10 scales (it was an IndexError)."""
+    """A 3-rotation flight solved the scales down to 1.25 and, refining before 1 x, 1.18, 1.12
+    and 1.06, then failed at 1 x: more stages than scales (it was an IndexError)."""
     from drakesynth.studies.rotations_limit import failed_scale
 
     scales = [10.0, 7.0, 5.0, 3.5, 2.5, 2.0, 1.5, 1.25, 1.0]
