@@ -2,6 +2,7 @@
 
     python systems/rotations_limit.py --out results/rotations_limit     # about 1.5 h on 2 cores
     python systems/rotations_limit.py --rotations 4 --out results/showcase_regenerated
+    python systems/rotations_limit.py --combine results/rl2 results/rl3 --out results/rl_all
 
 For each number of rotations: the push-off program optimisation from the default touchdown
 (``--touchdown VX VZ H``, ``--foot-pitch``: another one; ``--param``: re-bound or add a
@@ -12,7 +13,9 @@ Writes into ``--out`` (atomically): summary.json, rotations_limit.png/.pdf, each
 study as push_off_<N>/ (its push_off_parameters.json among them) and the solved flight's
 programs as flight_programs_<N>.json (drakesynth.studies.flight_programs), so that a run with
 ``--rotations 4`` regenerates both showcase data files. ``--tiny``: the reduced problems of the
-tests (two push-off parameters, the flight on 15 knots at 100 x).
+tests (two push-off parameters, the flight on 15 knots at 100 x). ``--combine DIR ...``: no
+study; the rows of runs made one count at a time, as one summary.json and figure
+(drakesynth.studies.rotations_limit_runs).
 """
 
 from __future__ import annotations
@@ -44,15 +47,29 @@ from drakesynth.studies.rotations_limit import (  # noqa: E402
     summary_rows,
     takeoff_targets,
 )
+from drakesynth.studies.rotations_limit_runs import STUDY, combine_runs  # noqa: E402
 
 
-def run(config: LimitConfig, out: Path, progress=print) -> dict:
-    """Runs the study and writes ``out`` whole; returns the summary."""
+def write_figure(summary, stage: Path) -> None:
+    (stage / "summary.json").write_text(summary_json(summary))
+    fig = fig_rotations_limit(summary["rows"])
+    for ext in ("png", "pdf"):
+        fig.savefig(stage / f"rotations_limit.{ext}", dpi=150)
+
+
+def run(config: LimitConfig, out: Path, progress=print, combine=None) -> dict:
+    """Runs the study (or combines the runs in the folders ``combine``) and writes ``out``
+    whole; returns the summary."""
     begin = time.perf_counter()
     out = Path(out).absolute()
     out.parent.mkdir(parents=True, exist_ok=True)
     stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
     try:
+        if combine:
+            summary = combine_runs(combine)
+            write_figure(summary, stage)
+            replace_dir(stage, out)
+            return summary
         rows = rotations_limit(config, stage, progress=progress)
         for row in rows:
             lowest = (row["flight"] or {}).get("lowest")
@@ -68,15 +85,12 @@ def run(config: LimitConfig, out: Path, progress=print) -> dict:
                     stage / name, plants, sol, row["takeoff_state"], info
                 )
         summary = dict(
-            study="least peak torque ratio against the number of tucked rotations",
+            study=STUDY,
             config=config_dict(config),
             takeoff_goals=takeoff_targets(config.rotations, config.v_z),
             rows=summary_rows(rows), wall_time_s=time.perf_counter() - begin,
         )  # fmt: skip
-        (stage / "summary.json").write_text(summary_json(summary))
-        fig = fig_rotations_limit(summary["rows"])
-        for ext in ("png", "pdf"):
-            fig.savefig(stage / f"rotations_limit.{ext}", dpi=150)
+        write_figure(summary, stage)
         replace_dir(stage, out)
     except BaseException:
         import shutil
@@ -111,6 +125,8 @@ def main(argv=None):
     parser.add_argument("--takeoff-pitch", type=float, nargs=2, metavar=("LO", "HI"),
                         help="the take-off's pelvis pitch within [LO, HI] deg")  # fmt: skip
     parser.add_argument("--tiny", action="store_true", help="the reduced problems of the tests")
+    parser.add_argument("--combine", type=Path, nargs="+", metavar="DIR",
+                        help="no study: one summary and figure of these runs' rows")  # fmt: skip
     args = parser.parse_args(argv)
     check_out_dir(parser, args.out)
     if not all(math.isfinite(n) and 0.5 <= n <= 6 for n in args.rotations):
@@ -152,14 +168,20 @@ def main(argv=None):
         config = LimitConfig(rotations=tuple(args.rotations), max_iterations=2,
                              max_evaluations=args.max_evaluations, knots=15,
                              continuation=(100.0,), reduced=True)  # fmt: skip
-    summary = run(config, args.out)
+    try:
+        summary = run(config, args.out, combine=args.combine)
+    except ValueError as err:
+        if not args.combine:
+            raise
+        parser.error(f"--combine: {err}")
     for row in summary["rows"]:
         push, flight = row["push_off"], row["flight"] or {}
         print(f"{row['rotations']:g} rotations: push-off {push['peak_ratio']:.2f} x"
               f" (take-off goals {'met' if push['target_reached'] else 'MISSED'}), flight "
               f"{flight.get('peak_ratio') or float('nan'):.2f} x at scale "
               f"{flight.get('lowest_scale')}, whole motion {row['least_ratio']}")  # fmt: skip
-    print(f"wrote {args.out} in {summary['wall_time_s']:.0f} s")
+    runs = f" ({len(args.combine)} runs)" if args.combine else ""
+    print(f"wrote {args.out}{runs}: {summary['wall_time_s']:.0f} s of study")
     return 0
 
 

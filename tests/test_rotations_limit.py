@@ -17,6 +17,7 @@ from drakesynth.studies.flight_programs import read_programs
 from drakesynth.studies.flight_programs_check import agrees
 from drakesynth.studies.push_off_programs import SHOWCASE_PUSH_OFF, push_off_config
 from drakesynth.studies.rotations_limit import fig_rotations_limit
+from drakesynth.studies.rotations_limit_runs import STUDY, combine_runs
 from systems.rotations_limit import main
 
 matplotlib.use("Agg")
@@ -156,6 +157,55 @@ def test_the_reduced_study_writes_both_optimisations_whole(tmp_path):
         np.testing.assert_array_equal(x0, r["takeoff_state"])
         assert set(programs) and info["rotations"] == 4.0
     assert sorted(p.name for p in tmp_path.iterdir()) == ["limit"]  # no temporary left
+    # the run read back by --combine: the same row, tagged with its folder
+    assert main(["--combine", str(out), "--out", str(tmp_path / "all")]) == 0
+    combined = json.loads((tmp_path / "all" / "summary.json").read_text())
+    (c,) = combined["rows"]
+    assert c["run"]["folder"] == str(out) and c["push_off"] == push
+    assert (tmp_path / "all" / "rotations_limit.png").stat().st_size > 1000
+
+
+def write_run(folder, rows, v_z):
+    folder.mkdir()
+    goals = {f"{r['rotations']:g}": {"v_z_ref": v_z} for r in rows}
+    summary = dict(study=STUDY, config={"v_z": v_z}, takeoff_goals=goals, rows=rows,
+                   wall_time_s=100.0)  # fmt: skip
+    (folder / "summary.json").write_text(json.dumps(summary))
+
+
+def test_runs_of_one_count_each_combine_sorted_with_their_take_off_goals(tmp_path):
+    write_run(tmp_path / "three", [row(3.0, 2.5, 1.1)], 4.4)
+    write_run(tmp_path / "two", [row(2.0, 2.8, 0.9)], 3.2)
+    combined = combine_runs([tmp_path / "three", tmp_path / "two"])
+    assert [r["rotations"] for r in combined["rows"]] == [2.0, 3.0]
+    assert [r["run"]["v_z"] for r in combined["rows"]] == [3.2, 4.4]
+    assert combined["rows"][0]["run"]["takeoff_goals"] == {"v_z_ref": 3.2}
+    assert combined["rows"][1]["least_ratio"] == 2.5 and combined["wall_time_s"] == 200.0
+    fig = fig_rotations_limit(combined["rows"])
+    np.testing.assert_allclose(fig.axes[0].get_lines()[2].get_ydata(), [2.8, 2.5])
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [("missing", "missing: no summary.json; give a folder rotations_limit.py wrote"),
+     ("again", "again: 2 rotations again (one run per count)"),
+     ("other", "not a rotations_limit.py summary with rows"),
+     ("broken", "not JSON")],
+)  # fmt: skip
+def test_combine_refuses_what_is_no_run_in_one_line(make, message, tmp_path, capsys):
+    write_run(tmp_path / "two", [row(2.0, 2.8, 0.9)], 3.2)
+    if make == "again":
+        write_run(tmp_path / "again", [row(2.0, 3.0, 1.0)], 4.4)
+    elif make in ("other", "broken"):
+        (tmp_path / make).mkdir()
+        text = json.dumps({"study": "flight", "rows": []}) if make == "other" else "{"
+        (tmp_path / make / "summary.json").write_text(text)
+    with pytest.raises(SystemExit) as info:
+        main(["--combine", str(tmp_path / "two"), str(tmp_path / make),
+              "--out", str(tmp_path / "out")])  # fmt: skip
+    assert info.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
 
 
 def test_a_take_off_too_slow_for_the_rotations_is_a_row_with_its_reason():

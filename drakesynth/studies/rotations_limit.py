@@ -266,6 +266,11 @@ def fig_rotations_limit(rows):
         if not r["push_off"]["target_reached"]:
             ax.annotate("take-off goal missed", (r["rotations"], r["push_off"]["peak_ratio"]),
                         textcoords="offset points", xytext=(4, 6), fontsize=7)  # fmt: skip
+        takeoff = r["push_off"].get("takeoff")
+        if takeoff:  # the counts may come from runs with other take-off goals (--v-z)
+            ax.annotate(f"take-off v_z {takeoff['com_velocity_m_s'][1]:.2f} m/s",
+                        (r["rotations"], r["push_off"]["peak_ratio"]),
+                        textcoords="offset points", xytext=(4, -12), fontsize=7)  # fmt: skip
     ax.axhspan(0.0, 1.0, color="tab:green", alpha=0.12, label="within published maxima")
     ax.axhline(1.5, color="tab:red", ls=":", label="1.5 x (eccentric allowance)")
     ax.set_xlabel("backward tucked rotations")
