@@ -148,6 +148,12 @@ def test_the_biomechanists_targets_on_the_written_outputs(study):
 
     largest = max(t["peak_ratio"] for t in report["torques"].values())
     assert largest == pytest.approx(json.loads(SHOWCASE_PUSH_OFF.read_text())["cost"], rel=0.02)
+    # the main job runs the least ratio the rotations study found for four rotations (to 3 %),
+    # flagged past the 1.5 x allowance
+    study = summary["rotations_study"]
+    assert study["rotations"] == 4.0 and study["this_run_peak_ratio"] == largest
+    assert study["ratio_to_least_found"] == pytest.approx(1.0, abs=0.03)
+    assert study["beyond_allowance"] == (largest > 1.5)
     for name, a in report["angles"].items():
         assert a["exceeded"] == any(f.startswith(f"{name} angle") for f in report["flags"])
     power = report["power"]

@@ -31,6 +31,7 @@ from drakesynth.studies.flight_programs import (
     takeoff_offset,
 )
 from drakesynth.studies.push_off_programs import SHOWCASE_PUSH_OFF, push_off_config
+from drakesynth.studies.rotations_study import rotations_study_entry
 from drakesynth.watch.sign_log import SignLog
 from drakesynth.watch.signs import MonitorBounds
 
@@ -158,6 +159,16 @@ def summarize(record, support, flight, t_open, trials, setup, timings) -> dict:
     mean_power = power.mean(axis=0)
     muscle = [i for i, n in enumerate(record.tau_names) if n not in HINGES[:4]]
     shares = mean_power[muscle] / mean_power[muscle].sum()
+    phases = {p: record.phase_mask(p) for p in ("support", "flight")}
+    plausibility = plausibility_report(
+        record.tau,
+        record.power,
+        record.tau_names,
+        mass,
+        q=record.q,
+        q_names=record.q_names,
+        phases=phases,
+    )
     return {
         "rotations": float(flight.rotations),
         "pelvis_angle_change_rad": float(phi[-1] - phi[0]),
@@ -204,14 +215,9 @@ def summarize(record, support, flight, t_open, trials, setup, timings) -> dict:
         # every step (summary["monitor"]), nothing is switched off (drakesynth.watch.switchoff
         # is the driver that would).
         "switched_off": [],
-        "plausibility": plausibility_report(
-            record.tau,
-            record.power,
-            record.tau_names,
-            mass,
-            q=record.q,
-            q_names=record.q_names,
-            phases={p: record.phase_mask(p) for p in ("support", "flight")},
+        "plausibility": plausibility,
+        "rotations_study": rotations_study_entry(
+            max(t["peak_ratio"] for t in plausibility["torques"].values()), flight.rotations
         ),
         "tumbling_ranges": tumbling_report(
             support.summary["v_cm_touchdown"],

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from drakesynth.outputs.plausibility import report_lines
 from drakesynth.outputs.tumbling_ranges import tumbling_lines
+from drakesynth.studies.rotations_study import rotations_study_lines
 from drakesynth.watch.sign_log import fired_lines
 
 
@@ -35,6 +36,8 @@ def report(summary: dict) -> str:
     else:
         lines.append("grip: none (the tuck is held by the hinge torques alone)")
     lines += report_lines(summary["plausibility"])
+    if summary.get("rotations_study"):
+        lines += rotations_study_lines(summary["rotations_study"])
     lines += tumbling_lines(summary["tumbling_ranges"])
     lines += fired_lines(summary.get("monitor", {}).get("fired", []))
     switched = summary.get("switched_off") or []
