@@ -47,6 +47,12 @@ def test_a_run_is_set_beside_the_least_found_for_its_nearest_count(tmp_path):
     assert not within["beyond_allowance"] and "EXCEEDS" not in rotations_study_lines(within)[0]
 
 
+def test_the_nearest_count_is_taken_when_two_lie_within_half_a_rotation(tmp_path):
+    path = study_file(tmp_path, [(3.0, 2.0, 1.0), (3.5, 2.4, 1.2)])
+    entry = rotations_study_entry(2.4, 3.45, path)
+    assert entry["rotations"] == 3.5 and entry["ratio_to_least_found"] == pytest.approx(1.0)
+
+
 def test_a_count_the_study_did_not_run_has_no_least_found(tmp_path):
     entry = rotations_study_entry(2.0, 3.0, study_file(tmp_path, [(2.0, 1.2, 0.8)]))
     assert entry["least_found_ratio"] is None and entry["ratio_to_least_found"] is None

@@ -38,13 +38,16 @@ def total_positive_power(power) -> np.ndarray:
     return np.clip(np.asarray(power, float), 0.0, None).sum(axis=1)
 
 
+ECCENTRIC_ALLOWANCE = 1.5  # x the two-sided published maxima: beyond any human
+
+
 def plausibility_report(
     tau: np.ndarray,
     power: np.ndarray,
     tau_names,
     mass: float,
     mask=None,
-    allowance: float = 1.5,
+    allowance: float = ECCENTRIC_ALLOWANCE,
     max_share: float = 0.4,
     q=None,
     q_names=None,

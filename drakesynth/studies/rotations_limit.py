@@ -40,6 +40,7 @@ from drakesynth.optimize.push_off_study import (
     with_parameters,
     write_study,
 )
+from drakesynth.outputs.plausibility import ECCENTRIC_ALLOWANCE
 from drakesynth.studies.push_off_programs import SHOWCASE_PUSH_OFF
 
 
@@ -272,7 +273,12 @@ def fig_rotations_limit(rows):
                         (r["rotations"], r["push_off"]["peak_ratio"]),
                         textcoords="offset points", xytext=(4, -12), fontsize=7)  # fmt: skip
     ax.axhspan(0.0, 1.0, color="tab:green", alpha=0.12, label="within published maxima")
-    ax.axhline(1.5, color="tab:red", ls=":", label="1.5 x (eccentric allowance)")
+    ax.axhline(
+        ECCENTRIC_ALLOWANCE,
+        color="tab:red",
+        ls=":",
+        label=f"{ECCENTRIC_ALLOWANCE:g} x (eccentric allowance)",
+    )
     ax.set_xlabel("backward tucked rotations")
     ax.set_ylabel("least peak |tau| / published maximum")
     ax.set_xticks(n)

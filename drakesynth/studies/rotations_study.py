@@ -21,8 +21,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from drakesynth.outputs.plausibility import ECCENTRIC_ALLOWANCE
+
 ROTATIONS_LIMIT = Path(__file__).parent / "data" / "rotations_limit.json"
-ALLOWANCE = 1.5  # x the two-sided published maxima (the issue's eccentric allowance)
 
 
 def least_found(path=ROTATIONS_LIMIT) -> list[dict]:
@@ -43,16 +44,17 @@ def rotations_study_entry(peak_ratio: float, rotations: float, path=ROTATIONS_LI
     """A run's peak torque ratio beside the study's least for the nearest count (within 0.5
     rotations; none otherwise)."""
     rows = least_found(path)
-    near = [r for r in rows if abs(r["rotations"] - rotations) < 0.5]
-    least = near[0]["least_ratio"] if near else None
+    nearest = min(rows, key=lambda r: abs(r["rotations"] - rotations))
+    near = abs(nearest["rotations"] - rotations) < 0.5
+    least = nearest["least_ratio"] if near else None
     return dict(
         source=f"drakesynth/studies/data/{Path(path).name} (systems/rotations_limit.py)",
         least_found=rows,
-        rotations=near[0]["rotations"] if near else None,
+        rotations=nearest["rotations"] if near else None,
         this_run_peak_ratio=float(peak_ratio),
         least_found_ratio=least,
         ratio_to_least_found=None if least is None else float(peak_ratio) / least,
-        beyond_allowance=float(peak_ratio) > ALLOWANCE,
+        beyond_allowance=float(peak_ratio) > ECCENTRIC_ALLOWANCE,
     )
 
 
@@ -67,5 +69,5 @@ def rotations_study_lines(entry: dict) -> list[str]:
         line += (f" {ratio:.2f} x for {entry['rotations']:g} rotations "
                  f"({entry['ratio_to_least_found']:.2f} x the least found)")  # fmt: skip
     if entry["beyond_allowance"]:
-        line += f", EXCEEDS the {ALLOWANCE:g} x allowance"
+        line += f", EXCEEDS the {ECCENTRIC_ALLOWANCE:g} x allowance"
     return [line]
