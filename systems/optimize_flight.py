@@ -23,9 +23,9 @@ from drakesynth.errors import StudyError, exit_on_study_error
 from drakesynth.model.torque_limits import peak_torque_ratio
 from drakesynth.optimize.flight_costs import COSTS
 from drakesynth.optimize.flight_ocp import FlightGoal, FlightInfeasible, FlightOcpConfig
-from drakesynth.optimize.flight_report import flight_summary, solution_record, write_flight_study
+from drakesynth.optimize.flight_report import study_outputs, write_flight_study
 from drakesynth.optimize.flight_study import CONTINUATION, optimise_flight, takeoff_state
-from drakesynth.studies.flight_programs import programs_flight
+from drakesynth.studies.flight_programs import warm_start_flight
 from drakesynth.studies.flight_programs_check import save_solution_programs
 
 
@@ -40,31 +40,17 @@ def run(args, meshcat=None, progress=print) -> dict:
     )
     x0, t0 = takeoff_state(args.takeoff, args.vz, args.H, args.vx, progress)
     config = FlightOcpConfig(
-        knots=args.knots,
-        cost=args.cost,
-        torque_scale=args.torque_scale,
+        knots=args.knots, cost=args.cost, torque_scale=args.torque_scale,
         continuation=tuple(s for s in args.continuation if s > args.torque_scale),
-        solver=args.solver,
-        grip=tuple(args.grip) if args.grip else None,
-        anatomical_ranges=args.anatomical_ranges,
-        max_iterations=args.max_iterations,
-        refinements=args.refinements,
-        power_limit_w=args.power_limit,
-        power_continuation=tuple(args.power_continuation),
-        range_margin=args.range_margin,
+        solver=args.solver, grip=tuple(args.grip) if args.grip else None,
+        anatomical_ranges=args.anatomical_ranges, max_iterations=args.max_iterations,
+        refinements=args.refinements, power_limit_w=args.power_limit,
+        power_continuation=tuple(args.power_continuation), range_margin=args.range_margin,
         midpoint_invariants=args.midpoint_invariants,
-    )
-    run = None
-    if args.warm_programs is not None:  # an earlier solution's synthesis as the warm start
-        # a guess: from any take-off, and landing within 0.1 of the rotations (the OCP's
-        # landing is the pelvis's absolute pitch, a file's count is from its take-off's lean)
-        run = programs_flight(x0, t0, args.rotations, args.warm_programs, (math.inf, math.inf),
-                              rotations_tol=0.1)  # fmt: skip
-        if run is None:  # programs from any take-off start from this one's angles and rates
-            raise StudyError(
-                f"--warm-programs {args.warm_programs}: its programs land another number of "
-                "rotations or another model's; give a file solved for --rotations"
-            )
+    )  # fmt: skip
+    run = None  # or an earlier solution's synthesis from this take-off, as the warm start
+    if args.warm_programs is not None:
+        run = warm_start_flight(x0, t0, args.rotations, args.warm_programs)
 
     def save(sol, plants, info):  # written only when the physics checks pass
         check = save_solution_programs(args.save_programs, plants, sol, x0, info)
@@ -74,26 +60,19 @@ def run(args, meshcat=None, progress=print) -> dict:
 
     def keep_stage(stage, sol, plants):  # the lowest stage solved so far, if the next fails
         if args.save_programs:
-            save(sol, plants, dict(solver=config.solver, status=sol.status,
+            ratios = peak_torque_ratio(sol.u, list(plants.tau_names))
+            save(sol, plants, dict(solver=config.solver, status=sol.status, tuck=goal.tuck,
                                    torque_scale=stage.torque_scale, rotations=args.rotations,
                                    note="continuation stage", power_limit_w=stage.power_limit_w,
-                                   tuck=goal.tuck,
-                                   peak_torque_ratio_optimised=peak_torque_ratio(
-                                       sol.u, list(plants.tau_names))))  # fmt: skip
+                                   peak_torque_ratio_optimised=ratios))  # fmt: skip
 
     study = optimise_flight(x0, t0, goal, config, t_open=args.t_open, progress=progress,
                             on_stage=keep_stage, run=run)  # fmt: skip
     sol, plants = study.solution, study.plants
-    total = sum(s[3] for s in study.stages)
+    record, summary = study_outputs(study, t0)
+    total = summary["solve_time_total_s"]
     progress(f"{sol.status} after {sol.iterations} iterations, {sol.wall_time:.1f} s "
              f"({len(study.stages)} solves, {total:.1f} s in all)")  # fmt: skip
-    record = solution_record(plants, sol, study.check["arch_weld_torque_samples"])
-    columns = ("torque_scale", "status", "iterations", "wall_time_s", "power_limit_w")
-    summary = flight_summary(
-        plants, study.ocp, sol, study.check, study.costs, study.guess_costs, study.guess_tau,
-        {"synthesis_time_s": study.synthesis_time, "takeoff_time_s": t0, "solve_time_total_s":
-         total, "solves": [dict(zip(columns, s, strict=True)) for s in study.stages]},
-    )  # fmt: skip
     if args.save_programs:  # the flight's programs for the synthesis (the showcase's data file)
         keys = ("solver", "status", "torque_scale", "rotations", "peak_torque_ratio_optimised")
         save(sol, plants, {**{k: summary[k] for k in keys}, "power_limit_w": args.power_limit,
@@ -119,11 +98,8 @@ def main(argv=None):
     p.add_argument("--tuck", type=float, nargs="+", metavar="FIRST LAST KNEE [HIP]",
                    help="the knee flexed at least KNEE rad over these knots (and the hip "
                    "at least HIP rad)")  # fmt: skip
-    p.add_argument(
-        "--anatomical-ranges",
-        action="store_true",
-        help="bound every hinge to its range of motion (drakesynth.model.joint_ranges)",
-    )
+    p.add_argument("--anatomical-ranges", action="store_true",
+                   help="bound each hinge to its range (model.joint_ranges)")  # fmt: skip
     p.add_argument("--midpoint-invariants", action="store_true",
                    help="the CoM parabola and central momentum also at the midpoints")  # fmt: skip
     p.add_argument("--range-margin", type=float, default=0.0, metavar="RAD",
@@ -137,12 +113,8 @@ def main(argv=None):
     p.add_argument("--H", type=float, default=85.0, help="rigid take-off: momentum [kg m^2/s]")
     p.add_argument("--vx", type=float, default=-0.3, help="rigid take-off: CoM x velocity")
     p.add_argument("--t-open", type=float, help="synthesis opening time (else solved)")
-    p.add_argument(
-        "--power-limit",
-        type=float,
-        metavar="W",
-        help="bound the total positive joint power at every knot [W]",
-    )
+    p.add_argument("--power-limit", type=float, metavar="W",
+                   help="bound the total positive joint power at every knot [W]")  # fmt: skip
     p.add_argument("--power-continuation", type=float, nargs="*", default=[], metavar="W",
                    help="power limits solved first, largest first, at the first scale")  # fmt: skip
     p.add_argument("--warm-programs", type=Path, metavar="FILE", help="warm start: the synthesis"
@@ -153,40 +125,37 @@ def main(argv=None):
     p.add_argument("--landing-rate", type=float, metavar="RAD_S",
                    help="every muscular hinge's rate at the landing within +- this")  # fmt: skip
     p.add_argument("--no-replay", action="store_true", help="skip the Meshcat replay")
-    p.add_argument(
-        "--save-programs",
-        type=Path,
-        help="write the flight's programs (JSON) here, "
-        "after every solved stage (a failed stage leaves the lowest scale solved)",
-    )
+    p.add_argument("--save-programs", type=Path, help="write the flight's programs (JSON) here "
+                   "after each solved stage (a failed stage leaves the lowest solved)")  # fmt: skip
     args = p.parse_args(argv)
-    numbers = [args.rotations, args.torque_scale, args.H, args.vx, args.landing_tolerance]
-    if not all(math.isfinite(v) for v in numbers) or args.torque_scale <= 0:
-        p.error("numeric options must be finite and --torque-scale positive")
-    if args.refinements < 0:
-        p.error(f"--refinements must be 0 or more, got {args.refinements}")
-    if args.knots < 3 or args.max_iterations < 1:
-        p.error(f"--knots must be >= 3 and --max-iterations >= 1, got {args.knots}")
-    if args.takeoff is not None and args.takeoff.name != "motion.npz" or (
-            args.takeoff is not None and not args.takeoff.is_file()):  # fmt: skip
-        p.error(f"--takeoff {args.takeoff}: give the motion.npz a study wrote")
-    if args.vz is not None and not (math.isfinite(args.vz) and args.vz > 0):
-        p.error(f"--vz must be a positive take-off velocity, got {args.vz}")
-    if args.power_limit is not None and not (
-        math.isfinite(args.power_limit) and args.power_limit > 0
-    ):
-        p.error(f"--power-limit must be a positive power in W, got {args.power_limit}")
-    if args.warm_programs is not None and not args.warm_programs.is_file():
-        p.error(f"--warm-programs {args.warm_programs}: no such file; give a flight-programs JSON")
-    if args.landing_rate is not None and not (math.isfinite(args.landing_rate)
-                                              and args.landing_rate >= 0):  # fmt: skip
-        p.error(f"--landing-rate must be a rate >= 0 in rad/s, got {args.landing_rate}")
-    if args.horizon is not None and not args.horizon > 0:
-        p.error(f"--horizon must be positive, got {args.horizon}")
-    if args.tuck is not None and len(args.tuck) not in (3, 4):
-        p.error(f"--tuck takes FIRST LAST KNEE [HIP], got {len(args.tuck)} numbers")
-    if args.tuck is not None and not args.tuck[1] < args.knots:
-        p.error(f"--tuck ends at knot {args.tuck[1]:g}; the flight has --knots {args.knots}")
+    a, numbers = args, [args.rotations, args.torque_scale, args.H, args.vx, args.landing_tolerance]
+
+    def positive(value, strict=True):  # None (not given) passes
+        return value is None or math.isfinite(value) and (value > 0 if strict else value >= 0)
+
+    for bad, message in (
+        (not all(map(math.isfinite, numbers)) or a.torque_scale <= 0,
+         "numeric options must be finite and --torque-scale positive"),
+        (a.refinements < 0, f"--refinements must be 0 or more, got {a.refinements}"),
+        (a.knots < 3 or a.max_iterations < 1,
+         f"--knots must be >= 3 and --max-iterations >= 1, got {a.knots}"),
+        (a.takeoff is not None and (a.takeoff.name != "motion.npz" or not a.takeoff.is_file()),
+         f"--takeoff {a.takeoff}: give the motion.npz a study wrote"),
+        (not positive(a.vz), f"--vz must be a positive take-off velocity, got {a.vz}"),
+        (not positive(a.power_limit),
+         f"--power-limit must be a positive power in W, got {a.power_limit}"),
+        (a.warm_programs is not None and not a.warm_programs.is_file(),
+         f"--warm-programs {a.warm_programs}: no such file; give a flight-programs JSON"),
+        (not positive(a.landing_rate, strict=False),
+         f"--landing-rate must be a rate >= 0 in rad/s, got {a.landing_rate}"),
+        (not positive(a.horizon), f"--horizon must be positive, got {a.horizon}"),
+        (a.tuck is not None and len(a.tuck) not in (3, 4),
+         f"--tuck takes FIRST LAST KNEE [HIP], got {len(a.tuck or ())} numbers"),
+        (a.tuck is not None and len(a.tuck) > 1 and not a.tuck[1] < a.knots,
+         f"--tuck ends at knot {(a.tuck or [0, 0])[1]:g}; the flight has --knots {a.knots}"),
+    ):  # fmt: skip
+        if bad:
+            p.error(message)
     try:
         summary = run(args)
     except (FlightInfeasible, StudyError) as err:  # its inputs explain it: one line, exit 2

@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -32,71 +31,31 @@ import matplotlib
 matplotlib.use("Agg")
 
 from drakesynth.errors import check_out_dir  # noqa: E402
-from drakesynth.model.torque_limits import peak_torque_ratio  # noqa: E402
-from drakesynth.optimize.flight_ocp import FlightGoal, FlightOcpConfig  # noqa: E402
+from drakesynth.optimize.flight_ocp import FlightGoal  # noqa: E402
 from drakesynth.optimize.push_off_files import load_bounds, touchdown_spec  # noqa: E402
 from drakesynth.optimize.push_off_study import DEFAULT_PARAMETERS, with_parameters  # noqa: E402
-from drakesynth.outputs.results import replace_dir  # noqa: E402
-from drakesynth.outputs.results_files import summary_json  # noqa: E402
-from drakesynth.studies.flight_programs_check import save_solution_programs  # noqa: E402
-from drakesynth.studies.rotations_limit import (  # noqa: E402
-    LimitConfig,
-    config_dict,
-    fig_rotations_limit,
-    rotations_limit,
-    summary_rows,
-    takeoff_targets,
+from drakesynth.outputs.results import staged_dir  # noqa: E402
+from drakesynth.studies.rotations_limit import LimitConfig, rotations_limit  # noqa: E402
+from drakesynth.studies.rotations_limit_runs import (  # noqa: E402
+    combine_runs,
+    save_lowest_programs,
+    study_summary,
+    write_run,
 )
-from drakesynth.studies.rotations_limit_runs import STUDY, combine_runs  # noqa: E402
-
-
-def write_figure(summary, stage: Path) -> None:
-    (stage / "summary.json").write_text(summary_json(summary))
-    fig = fig_rotations_limit(summary["rows"])
-    for ext in ("png", "pdf"):
-        fig.savefig(stage / f"rotations_limit.{ext}", dpi=150)
 
 
 def run(config: LimitConfig, out: Path, progress=print, combine=None) -> dict:
     """Runs the study (or combines the runs in the folders ``combine``) and writes ``out``
     whole; returns the summary."""
     begin = time.perf_counter()
-    out = Path(out).absolute()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
+    with staged_dir(out) as stage:
         if combine:
             summary = combine_runs(combine)
-            write_figure(summary, stage)
-            replace_dir(stage, out)
-            return summary
-        rows = rotations_limit(config, stage, progress=progress)
-        for row in rows:
-            lowest = (row["flight"] or {}).get("lowest")
-            if lowest:  # the lowest torque scale solved, even when a later stage failed
-                sol, plants = lowest["solution"], lowest["plants"]
-                info = dict(solver=FlightOcpConfig.solver,
-                            status=sol.status, torque_scale=lowest["scale"],
-                            rotations=row["rotations"],
-                            peak_torque_ratio_optimised=peak_torque_ratio(
-                                sol.u, list(plants.tau_names)))  # fmt: skip
-                name = f"flight_programs_{row['rotations']:g}.json"
-                row["flight"]["programs_check"] = save_solution_programs(
-                    stage / name, plants, sol, row["takeoff_state"], info
-                )
-        summary = dict(
-            study=STUDY,
-            config=config_dict(config),
-            takeoff_goals=takeoff_targets(config.rotations, config.v_z),
-            rows=summary_rows(rows), wall_time_s=time.perf_counter() - begin,
-        )  # fmt: skip
-        write_figure(summary, stage)
-        replace_dir(stage, out)
-    except BaseException:
-        import shutil
-
-        shutil.rmtree(stage, ignore_errors=True)
-        raise
+        else:
+            rows = rotations_limit(config, stage, progress=progress)
+            save_lowest_programs(rows, stage)
+            summary = study_summary(config, rows, time.perf_counter() - begin)
+        write_run(summary, stage)
     return summary
 
 

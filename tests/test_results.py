@@ -307,6 +307,30 @@ def test_existing_folder_replaced(record, tmp_path):
     ]
 
 
+def test_staged_dir_writes_whole_or_not_at_all(tmp_path):
+    """The one home of atomic folders: a clean exit replaces the old folder; an error leaves
+    the old folder as it was and no staging folder beside it; a file in the way is refused."""
+    out = tmp_path / "study"
+    out.mkdir()
+    (out / "old.txt").write_text("old")
+    with pytest.raises(RuntimeError, match="midway"):
+        with results.staged_dir(out) as stage:
+            assert stage.parent == tmp_path and stage != out and not any(stage.iterdir())
+            (stage / "new.txt").write_text("new")
+            raise RuntimeError("midway")
+    assert [p.name for p in tmp_path.iterdir()] == ["study"]
+    assert [p.name for p in out.iterdir()] == ["old.txt"]
+    with results.staged_dir(out) as stage:
+        (stage / "new.txt").write_text("new")
+        assert [p.name for p in out.iterdir()] == ["old.txt"]  # untouched until the end
+    assert [p.name for p in tmp_path.iterdir()] == ["study"]
+    assert [p.name for p in out.iterdir()] == ["new.txt"] and (out.stat().st_mode & 0o777) == 0o755
+    (tmp_path / "afile").write_text("x")
+    with pytest.raises(ValueError, match="afile is a file; give a folder path"):
+        with results.staged_dir(tmp_path / "afile"):
+            pass
+
+
 def test_bad_arguments(record, tmp_path):
     (tmp_path / "afile").write_text("x")
     with pytest.raises(ValueError, match="is a file"):

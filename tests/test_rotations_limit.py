@@ -16,8 +16,7 @@ from drakesynth.phases.support import PushOffConfig
 from drakesynth.studies.flight_programs import read_programs
 from drakesynth.studies.flight_programs_check import agrees
 from drakesynth.studies.push_off_programs import SHOWCASE_PUSH_OFF, push_off_config
-from drakesynth.studies.rotations_limit import fig_rotations_limit
-from drakesynth.studies.rotations_limit_runs import STUDY, combine_runs
+from drakesynth.studies.rotations_limit_runs import STUDY, combine_runs, fig_rotations_limit
 from systems.rotations_limit import main
 
 matplotlib.use("Agg")
@@ -89,11 +88,8 @@ def test_the_take_off_v_z_and_pitch_band_set_the_push_off_goals():
     """From v_z 4.4 m/s the flight is longer than the SLSQP showcase's 4.03 m/s, so N turns need
     H = 120.14 (N / 4) (4.03 / 4.4): 110.04 for four (the packaged COBYQA file's goal), 55.02
     for two; the pitch band 5-20 deg is the goal 12.5 deg to 7.5 deg."""
-    from drakesynth.studies.rotations_limit import (
-        LimitConfig,
-        push_off_problem_for,
-        takeoff_targets,
-    )
+    from drakesynth.studies.rotations_limit import LimitConfig, push_off_problem_for
+    from drakesynth.studies.rotations_limit_runs import takeoff_targets
 
     config = LimitConfig(v_z=4.4, takeoff_pitch_deg=(5.0, 20.0), solver="cobyqa")
     goals = {g.name: g for g in push_off_problem_for(4.0, config).goals}

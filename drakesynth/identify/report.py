@@ -10,9 +10,6 @@ when it is known).
 
 from __future__ import annotations
 
-import os
-import shutil
-import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -22,7 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from drakesynth.identify.markers import MarkerModel  # noqa: E402
-from drakesynth.outputs.results import summary_json  # noqa: E402
+from drakesynth.outputs.results import staged_dir, summary_json  # noqa: E402
 
 SHOWN_MARKERS = ("toe", "knee", "hip", "shoulder", "wrist", "head")
 
@@ -142,22 +139,8 @@ def figures(folder: Path, ident, markers, force, plant, instance, truth=None, co
 def write_outputs(out_dir, summary_dict: dict, make_figures) -> Path:
     """summary.json and ``make_figures(folder)`` into out_dir, atomically."""
     out_dir = Path(out_dir).absolute()
-    if out_dir.exists() and not out_dir.is_dir():
-        raise ValueError(f"--out {out_dir} is a file; give a folder")
     text = summary_json(summary_dict)  # raises on NaN/inf before anything is written
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", dir=out_dir.parent))
-    try:
+    with staged_dir(out_dir) as tmp:
         (tmp / "summary.json").write_text(text)
         make_figures(tmp / "figures")
-        old = out_dir.with_name(f".{out_dir.name}.old") if out_dir.exists() else None
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-            os.rename(out_dir, old)
-        os.rename(tmp, out_dir)
-        if old is not None:
-            shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return out_dir

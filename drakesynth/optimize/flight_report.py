@@ -8,8 +8,6 @@ phase "flight", so drakesynth.outputs.results writes it as it writes the synthes
 from __future__ import annotations
 
 import math
-import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +59,20 @@ def flight_summary(plants, ocp, sol, check, costs, guess_costs, guess_tau, extra
     }
     out.update(extra or {})
     return out
+
+
+def study_outputs(study, takeoff_time: float) -> tuple[MotionRecord, dict]:
+    """A FlightStudy's record (the OCP's knots) and its summary.json, with the solves of its
+    continuation stages and the take-off's time."""
+    sol, plants = study.solution, study.plants
+    record = solution_record(plants, sol, study.check["arch_weld_torque_samples"])
+    columns = ("torque_scale", "status", "iterations", "wall_time_s", "power_limit_w")
+    extra = {"synthesis_time_s": study.synthesis_time, "takeoff_time_s": takeoff_time,
+             "solve_time_total_s": sum(s[3] for s in study.stages),
+             "solves": [dict(zip(columns, s, strict=True)) for s in study.stages]}  # fmt: skip
+    summary = flight_summary(plants, study.ocp, sol, study.check, study.costs,
+                             study.guess_costs, study.guess_tau, extra)  # fmt: skip
+    return record, summary
 
 
 def fig_torque_comparison(names, t_syn, tau_syn, t_opt, tau_opt, scale=1.0):
@@ -118,22 +130,18 @@ def write_flight_study(out, study, record, summary, replay=True) -> Path:
     synthesised against the optimised torques and the objective over the iterations; an
     existing ``out`` is replaced only once everything is written."""
     from drakesynth.optimize.flight_study import synthesised_muscle_torques
-    from drakesynth.outputs.results import replace_dir, write_results
+    from drakesynth.outputs.results import staged_dir, write_results
 
     sol, config = study.solution, study.ocp.config
     out = Path(out).absolute()
-    stage = Path(tempfile.mkdtemp(prefix=f".{out.name}.", dir=out.parent))
-    try:
-        write_results(stage / "run", record, summary, replay=replay)
+    with staged_dir(out) as stage:
+        write_results(stage, record, summary, replay=replay)
         names = list(study.plants.tau_names)
         syn = synthesised_muscle_torques(study.run, names)
         fig = fig_torque_comparison(
             names, study.run.samples_t, syn, sol.t, sol.u, config.torque_scale
         )
-        save_figure(fig, stage / "run" / "figures", "torques_synthesised_vs_optimised")
+        save_figure(fig, stage / "figures", "torques_synthesised_vs_optimised")
         label = f"{config.solver} objective ({config.cost}, x {config.cost_weight:g})"
-        save_figure(fig_cost_history(sol.history, label), stage / "run" / "figures", "cost")
-        replace_dir(stage / "run", out)
-    finally:
-        shutil.rmtree(stage, ignore_errors=True)
+        save_figure(fig_cost_history(sol.history, label), stage / "figures", "cost")
     return out

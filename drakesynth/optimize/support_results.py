@@ -12,7 +12,6 @@ synthesis/            that synthesis in the main job's layout (motion.npz, figur
 
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -21,7 +20,7 @@ import numpy as np
 from drakesynth.model.plant import HINGES
 from drakesynth.model.torque_limits import torque_bounds
 from drakesynth.optimize.program_figures import save
-from drakesynth.outputs.results import replace_dir, write_results
+from drakesynth.outputs.results import staged_dir, write_results
 from drakesynth.outputs.results_files import summary_json
 
 
@@ -64,9 +63,7 @@ def write_support_study(out_dir, plants, summary: dict, best, progress=print) ->
     """Writes the folder of the module doc (``best``: support_study.best_stage, or None)."""
     out_dir = Path(out_dir).absolute()
     text = summary_json(summary)  # refuses NaN before anything is written
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".tmp", dir=out_dir.parent))
-    try:
+    with staged_dir(out_dir) as tmp:
         (tmp / "support_ocp.json").write_text(text)
         if best is not None:
             sol = best.solution
@@ -79,12 +76,6 @@ def write_support_study(out_dir, plants, summary: dict, best, progress=print) ->
                 write_results(tmp / "synthesis", best.synthesis.record,
                               {"synthesis_of": "support optimisation", **best.agreement},
                               progress=progress)  # fmt: skip
-        replace_dir(tmp, out_dir)
-    except BaseException:
-        import shutil
-
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return out_dir
 
 

@@ -26,6 +26,8 @@ import os
 import shutil
 import tempfile
 import uuid
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from drakesynth.outputs.record import MotionRecord
@@ -45,6 +47,8 @@ __all__ = [
     "write_npz",
     "write_mot",
     "summary_json",
+    "replace_dir",
+    "staged_dir",
     "write_results",
     "read_csv",
     "read_results",
@@ -67,6 +71,25 @@ def replace_dir(tmp: Path, out_dir: Path) -> None:
         shutil.rmtree(old, ignore_errors=True)
 
 
+@contextmanager
+def staged_dir(out_dir) -> Iterator[Path]:
+    """Yields a new, empty sibling folder of ``out_dir`` to write into. On a clean exit the
+    sibling replaces ``out_dir`` (:func:`replace_dir`); on any error it is removed and an
+    existing ``out_dir`` is kept, so a folder of results is written whole or not at all."""
+    out_dir = Path(out_dir).absolute()
+    if out_dir.exists() and not out_dir.is_dir():
+        raise ValueError(f"out_dir {out_dir} is a file; give a folder path")
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".tmp", dir=out_dir.parent))
+    try:
+        os.chmod(tmp, 0o755)  # mkdtemp makes it private
+        yield tmp
+        replace_dir(tmp, out_dir)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
 def write_results(
     out_dir,
     record: MotionRecord,
@@ -87,15 +110,10 @@ def write_results(
     say = progress or (lambda text: None)
     workers = min(2, os.cpu_count() or 1) if workers is None else workers
     out_dir = Path(out_dir).absolute()
-    if out_dir.exists() and not out_dir.is_dir():
-        raise ValueError(f"out_dir {out_dir} is a file; give a folder path")
     record.check_finite()
     check_names(record)
     text = summary_json(summary)
-    out_dir.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.", suffix=".tmp", dir=out_dir.parent))
-    try:
-        os.chmod(tmp, 0o755)  # mkdtemp makes it private
+    with staged_dir(out_dir) as tmp:
         if figures:  # drawn in the workers while this process writes the other files
             from drakesynth.outputs.figures import FIGURES, render_figures
 
@@ -120,8 +138,4 @@ def write_results(
             if figures:
                 written += wait_for_figures()
         names = [p.relative_to(tmp).as_posix() for p in written]
-        replace_dir(tmp, out_dir)
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
     return {n: out_dir / n for n in names}

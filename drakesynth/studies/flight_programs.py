@@ -244,6 +244,23 @@ def programs_flight(takeoff_state, t0, rotations, path=SHOWCASE_FILE, tol=TAKEOF
     return simulate_flight(np.asarray(takeoff_state, float), t0, t_end, config, record=True)
 
 
+def warm_start_flight(takeoff_state, t0, rotations, path):
+    """The synthesis of the programs file ``path`` from this take-off, as the flight
+    optimisation's warm start: from any take-off, landing within 0.1 of ``rotations`` (the
+    OCP's landing is the pelvis's absolute pitch, a file's count is from its take-off's lean).
+    StudyError naming the file when its programs land another count or are another model's."""
+    from drakesynth.errors import StudyError
+
+    run = programs_flight(takeoff_state, t0, rotations, path, (np.inf, np.inf),
+                          rotations_tol=0.1)  # fmt: skip
+    if run is None:
+        raise StudyError(
+            f"--warm-programs {path}: its programs land another number of "
+            "rotations or another model's; give a file solved for --rotations"
+        )
+    return run
+
+
 def started_from(program: HermiteProgram, x0: float, xd0: float) -> HermiteProgram:
     """``program`` with its first knot's value and rate replaced by ``x0``, ``xd0``."""
     x, xd = program.x.copy(), program.xd.copy()

@@ -17,7 +17,6 @@ The whole motion's least reachable ratio is the larger of the two. Both are loca
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -31,7 +30,6 @@ from drakesynth.optimize.flight_ocp import FlightGoal, FlightInfeasible, FlightO
 from drakesynth.optimize.flight_study import CONTINUATION, optimise_flight
 from drakesynth.optimize.program_solvers import solve
 from drakesynth.optimize.push_off_files import load_bounds, load_parameters
-from drakesynth.optimize.push_off_problem import takeoff_for_rotations
 from drakesynth.optimize.push_off_study import (
     DEFAULT_PARAMETERS,
     default_problem,
@@ -40,7 +38,6 @@ from drakesynth.optimize.push_off_study import (
     with_parameters,
     write_study,
 )
-from drakesynth.outputs.plausibility import ECCENTRIC_ALLOWANCE
 from drakesynth.studies.push_off_programs import SHOWCASE_PUSH_OFF
 
 
@@ -223,67 +220,3 @@ def _stage_lines(progress, rotations):
             progress(f"  {rotations:g} rotations, flight: {message.strip()}")
 
     return show
-
-
-def takeoff_targets(rotations, v_z=None) -> dict:
-    """N -> the take-off goals (H_back, v_z_ref) of its push-off problem (for the summary)."""
-    return {f"{n:g}": takeoff_for_rotations(n, v_z) for n in rotations}
-
-
-def summary_rows(rows) -> list:
-    """The rows without the study objects and arrays, for summary.json."""
-    out = []
-    for row in rows:
-        row = dict(row)
-        if row.get("flight"):
-            row["flight"] = {k: v for k, v in row["flight"].items() if k != "lowest"}
-        if "takeoff_state" in row:
-            row["takeoff_state"] = np.asarray(row["takeoff_state"]).tolist()
-        out.append(row)
-    return out
-
-
-def config_dict(config: LimitConfig) -> dict:
-    d = dataclasses.asdict(config)
-    d["start"] = None if config.start is None else Path(config.start).name
-    return d
-
-
-def fig_rotations_limit(rows):
-    """Least peak torque ratio reached against the number of rotations: push-off, flight and
-    the whole motion, with the published maxima (1 x) and the eccentric allowance (1.5 x)."""
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6.0, 4.0))
-    n = [r["rotations"] for r in rows]
-    push = [r["push_off"]["peak_ratio"] for r in rows]
-    flight = [(r["flight"] or {}).get("peak_ratio") for r in rows]
-    least = [r["least_ratio"] for r in rows]
-    for values, style, label in ((push, "s--", "push-off (program optimisation)"),
-                                 (flight, "o--", "flight (OCP, lowest torque scale solved)"),
-                                 (least, "k^-", "whole motion (larger of the two)")):  # fmt: skip
-        ax.plot(n, [np.nan if v is None else v for v in values], style, label=label)
-    for r in rows:
-        if not r["push_off"]["target_reached"]:
-            ax.annotate("take-off goal missed", (r["rotations"], r["push_off"]["peak_ratio"]),
-                        textcoords="offset points", xytext=(4, 6), fontsize=7)  # fmt: skip
-        takeoff = r["push_off"].get("takeoff")
-        if takeoff:  # the counts may come from runs with other take-off goals (--v-z)
-            ax.annotate(f"take-off v_z {takeoff['com_velocity_m_s'][1]:.2f} m/s",
-                        (r["rotations"], r["push_off"]["peak_ratio"]),
-                        textcoords="offset points", xytext=(4, -12), fontsize=7)  # fmt: skip
-    ax.axhspan(0.0, 1.0, color="tab:green", alpha=0.12, label="within published maxima")
-    ax.axhline(
-        ECCENTRIC_ALLOWANCE,
-        color="tab:red",
-        ls=":",
-        label=f"{ECCENTRIC_ALLOWANCE:g} x (eccentric allowance)",
-    )
-    ax.set_xlabel("backward tucked rotations")
-    ax.set_ylabel("least peak |tau| / published maximum")
-    ax.set_xticks(n)
-    ax.set_ylim(bottom=0.0)
-    ax.legend(fontsize=7)
-    ax.set_title("Rotations against the human torque bounds", fontsize=9)
-    fig.tight_layout()
-    return fig
