@@ -1,12 +1,15 @@
 """Optimisation of the push-off's programs through the synthesis ("optimisation in the
 observation space", METHOD.md section 6).
 
-    python systems/optimize_push_off.py --out results/optimize_push_off
+    python systems/optimize_push_off.py --out results/optimize_push_off   # 200 syntheses
+    python systems/optimize_push_off.py --start F --solver slsqp --v-z 4.03 --free-pitch
 
-From the showcase's touchdown, searches the quartic-span program parameters of the push-off
-(drakesynth.optimize.push_off_study.DEFAULT_PARAMETERS) whose synthesis takes off with the
-central angular momentum and vertical velocity the flight needs for ``--rotations`` turns,
-with the least peak torque ratio (published two-sided maxima, drakesynth.model.torque_limits).
+Searches the quartic-span program parameters of the push-off whose synthesis takes off with
+the central angular momentum and vertical velocity the flight needs for ``--rotations``
+turns, with the least peak torque ratio (published two-sided maxima,
+drakesynth.model.torque_limits). The defaults are the showcase's search
+(drakesynth.studies.push_off_programs.SHOWCASE_SEARCH): from the packaged push-off, its
+touchdown and the bounds its file records, COBYQA, v_z 4.4 m/s, the pelvis 5-20 deg back.
 Writes the optimised push-off in the main job's layout with summary.json, figures (torques vs
 maxima, start vs optimised; cost over iterates; stick figures), the Meshcat replay and
 push_off_parameters.json (the found parameters, for later studies). ``--tiny`` solves the
@@ -19,7 +22,6 @@ import argparse
 import math
 import shlex
 import sys
-import time
 from pathlib import Path
 
 import matplotlib
@@ -27,22 +29,21 @@ import matplotlib
 matplotlib.use("Agg")
 
 from drakesynth.errors import StudyError, check_out_dir, exit_on_study_error  # noqa: E402
-from drakesynth.optimize.program_solvers import (  # noqa: E402
-    SOLVERS,
-    best_result,
-    multi_start,
-    random_starts,
+from drakesynth.optimize.program_solvers import SOLVERS, default_iterations  # noqa: E402
+from drakesynth.optimize.push_off_files import (  # noqa: E402
+    load_bounds,
+    load_parameters,
+    touchdown_spec,
 )
-from drakesynth.optimize.push_off_files import load_parameters, touchdown_spec  # noqa: E402
+from drakesynth.optimize.push_off_search import search  # noqa: E402
 from drakesynth.optimize.push_off_study import (  # noqa: E402
     DEFAULT_PARAMETERS,
     default_problem,
     reduced_problem,
-    summary_of,
     with_parameters,
     write_study,
 )
-from drakesynth.sweeps.runner import dask_map  # noqa: E402
+from drakesynth.studies.push_off_programs import SHOWCASE_PUSH_OFF, SHOWCASE_SEARCH  # noqa: E402
 
 
 def build_diagram(values=None, meshcat=None):
@@ -57,36 +58,11 @@ def build_diagram(values=None, meshcat=None):
 def run(problem, out=None, solver="slsqp", starts=1, workers=1, max_iterations=20,
         max_evaluations=200, replay=True, progress=print, scheduler=None,
         command=None):  # fmt: skip
-    """Multi-start solve of ``problem``; writes the study into ``out`` (if given; ``command``
-    the command line, kept in its parameter file). Returns
-    (best SolveResult, summary). With ``workers`` > 1 or a Dask ``scheduler`` address the
-    starts run on Dask (drakesynth.sweeps: a local cluster of ``workers`` processes, or the
-    scheduler's workers)."""
-    begin = time.perf_counter()
-    points = random_starts(problem, starts, spread=0.5)
-    kwargs = dict(solver=solver, max_iterations=max_iterations, max_evaluations=max_evaluations,
-                  progress=progress if workers == 1 and not scheduler else None)  # fmt: skip
-    if workers > 1 or scheduler:
-
-        def mapper(fn, items):
-            return dask_map(fn, items, scheduler=scheduler, n_workers=workers)
-
-        results = multi_start(problem, points, mapper=mapper, **kwargs)
-    else:
-        results = multi_start(problem, points, **kwargs)
-    best = best_result(results)
-    if best.start_motion is None or best.motion is None:
-        raise StudyError(
-            "the push-off programs do not synthesise at the start point "
-            f"({best.violated[0] if best.violated else 'no motion'}); change the start or bounds"
-        )
-    extra = dict(
-        starts=[dict(u=list(map(float, p)), status=r.status, cost=r.cost, reached=r.target_reached,
-                     syntheses=r.evaluations) for p, r in zip(points, results, strict=True)],
-        total_wall_time_s=time.perf_counter() - begin,
-        synthesis_wall_time_s=best.start_motion[1]["wall_time"] if best.start_motion else None,
-    )  # fmt: skip
-    summary = summary_of(best, problem, extra)
+    """Multi-start solve of ``problem`` (drakesynth.optimize.push_off_search.search); writes
+    the study into ``out`` (if given; ``command`` the command line, kept in its parameter
+    file). Returns (best SolveResult, summary)."""
+    best, summary = search(problem, solver, starts, workers, max_iterations, max_evaluations,
+                           progress=progress, scheduler=scheduler)  # fmt: skip
     if out is not None:
         write_study(out, best, problem, summary, replay=replay, progress=progress,
                     command=command)  # fmt: skip
@@ -97,16 +73,20 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("results/optimize_push_off"))
     parser.add_argument("--rotations", type=float, default=4.0, help="backward rotations")
-    parser.add_argument("--v-z", type=float, default=None, help="take-off v_z [m/s]")
+    parser.add_argument("--v-z", type=float, default=SHOWCASE_SEARCH["v_z"],
+                        help="take-off v_z [m/s]")  # fmt: skip
     parser.add_argument("--cost", choices=("peak", "effort"), default="peak")
-    parser.add_argument("--solver", choices=SOLVERS, default="slsqp")
+    parser.add_argument("--solver", choices=SOLVERS, default=SHOWCASE_SEARCH["solver"])
     parser.add_argument("--starts", type=int, default=1, help="multi-start points")
     parser.add_argument("--workers", type=int, default=1, help="Dask processes for the starts")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler address for the starts")
-    parser.add_argument("--max-iterations", type=int, default=20)
-    parser.add_argument("--max-evaluations", type=int, default=200, help="syntheses per start")
-    parser.add_argument("--start", type=Path, default=None,
-                        help="push_off_parameters.json of an earlier run")  # fmt: skip
+    parser.add_argument("--max-iterations", type=int, default=None,
+                        help="default 20; COBYQA: --max-evaluations")  # fmt: skip
+    parser.add_argument("--max-evaluations", type=int, help="syntheses per start",
+                        default=SHOWCASE_SEARCH["max_evaluations"])  # fmt: skip
+    parser.add_argument("--start", type=Path, default=SHOWCASE_PUSH_OFF,
+                        help="push_off_parameters.json of an earlier run (its parameters, "
+                        "touchdown and bounds)")  # fmt: skip
     parser.add_argument("--power-ref", type=float, default=None, metavar="W",
                         help="the peak cost also bounds the total positive power / W")  # fmt: skip
     parser.add_argument("--param", action="append", default=[], metavar="NAME=LO:HI:SCALE",
@@ -114,13 +94,10 @@ def main(argv=None):
     parser.add_argument("--touchdown", type=float, nargs=3, metavar=("VX", "VZ", "H"),
                         help="touchdown CoM velocity [m/s] and momentum [kg m^2/s]")  # fmt: skip
     parser.add_argument("--foot-pitch", type=float, default=None, help="touchdown [rad]")
-    parser.add_argument(
-        "--takeoff-pitch",
-        type=float,
-        nargs=2,
-        metavar=("LO", "HI"),
-        help="the take-off's pelvis pitch within [LO, HI] deg (backward +)",
-    )
+    parser.add_argument("--takeoff-pitch", type=float, nargs=2, metavar=("LO", "HI"),
+                        default=SHOWCASE_SEARCH["takeoff_pitch_deg"],
+                        help="take-off pelvis pitch in [LO, HI] deg (backward +)")  # fmt: skip
+    parser.add_argument("--free-pitch", action="store_true", help="no take-off pitch band")
     parser.add_argument("--takeoff-v-x", type=float, nargs=2, metavar=("LO", "HI"),
                         help="the take-off's horizontal CoM velocity within [LO, HI] m/s "
                         "(backward -): the push-off brakes the travel")  # fmt: skip
@@ -128,7 +105,9 @@ def main(argv=None):
     parser.add_argument("--no-replay", action="store_true")
     args = parser.parse_args(argv)
     check_out_dir(parser, args.out)
-    for name in ("rotations", "starts", "workers", "max_iterations", "max_evaluations"):
+    if args.max_iterations is None:
+        args.max_iterations = default_iterations(args.solver, args.max_evaluations)
+    for name in ("rotations", "starts", "workers", "max_evaluations", "max_iterations"):
         if not getattr(args, name) > 0:
             parser.error(f"--{name.replace('_', '-')} must be > 0")
     if args.power_ref is not None and not (math.isfinite(args.power_ref) and args.power_ref > 0):
@@ -142,11 +121,12 @@ def main(argv=None):
         except ValueError as err:
             parser.error(f"{option}: {err}")
 
-    start = read("--start", load_parameters, args.start) if args.start else None
-    parameters = read("--param", with_parameters, DEFAULT_PARAMETERS, args.param)
+    start = read("--start", load_parameters, args.start)
+    recorded = read("--start", load_bounds, args.start)  # the start's own search, if recorded
+    parameters = read("--param", with_parameters, recorded or DEFAULT_PARAMETERS, args.param)
     touchdown = {**read("--touchdown", touchdown_spec, args.touchdown),
                  **read("--foot-pitch", touchdown_spec, None, args.foot_pitch)}  # fmt: skip
-    pitch = None if args.takeoff_pitch is None else [math.radians(x) for x in args.takeoff_pitch]
+    pitch = None if args.free_pitch else [math.radians(x) for x in args.takeoff_pitch]
     if pitch is not None and not (all(map(math.isfinite, pitch)) and pitch[0] < pitch[1]):
         parser.error(f"--takeoff-pitch: need LO < HI in deg, got {args.takeoff_pitch}")
     v_x = args.takeoff_v_x

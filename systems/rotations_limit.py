@@ -1,6 +1,6 @@
 """The least peak torque ratio reachable for 2, 3 and 4 tucked rotations (METHOD.md section 6).
 
-    python systems/rotations_limit.py --out results/rotations_limit     # about 1.5 h on 2 cores
+    python systems/rotations_limit.py --out results/rotations_limit     # about 2 h on one core
     python systems/rotations_limit.py --rotations 4 --out results/showcase_regenerated
     python systems/rotations_limit.py --combine results/rl2 results/rl3 --out results/rl_all
 
@@ -8,7 +8,10 @@ For each number of rotations: the push-off program optimisation from the default
 (``--touchdown VX VZ H``, ``--foot-pitch``: another one; ``--param``: re-bound or add a
 push-off parameter, as in optimize_push_off.py) to the take-off the flight needs (least
 peak ratio), then the flight OCP from that synthesised take-off down the torque scales to
-the published maxima (drakesynth.studies.rotations_limit).
+the published maxima (drakesynth.studies.rotations_limit). The defaults are the showcase's
+search (drakesynth.studies.push_off_programs.SHOWCASE_SEARCH: COBYQA, 200 syntheses, v_z
+4.4 m/s, pelvis 5-20 deg back, the flight's tuck); the packaged study
+(drakesynth.studies.rotations_study) ran 2 rotations at ``--v-z 3.2``, where 4.4 m/s misses.
 Writes into ``--out`` (atomically): summary.json, rotations_limit.png/.pdf, each push-off
 study as push_off_<N>/ (its push_off_parameters.json among them) and the solved flight's
 programs as flight_programs_<N>.json (drakesynth.studies.flight_programs), so that a run with
@@ -71,8 +74,8 @@ def main(argv=None):
     parser.add_argument("--grip", type=int, nargs=2, metavar=("FIRST", "LAST"),
                         default=LimitConfig.grip, help="flight knots of the grip")  # fmt: skip
     parser.add_argument("--tuck", type=float, nargs="+", metavar="FIRST LAST KNEE [HIP]",
-                        help="knee (and hip) flexed >= KNEE (HIP) rad over these flight "
-                        "knots")  # fmt: skip
+                        default=LimitConfig.tuck, help="knee (and hip) flexed >= KNEE (HIP) "
+                        "rad over these flight knots")  # fmt: skip
     parser.add_argument("--touchdown", type=float, nargs=3, metavar=("VX", "VZ", "H"),
                         help="touchdown CoM velocity [m/s] and momentum [kg m^2/s]")  # fmt: skip
     parser.add_argument("--foot-pitch", type=float, default=None, help="touchdown [rad]")
@@ -80,8 +83,9 @@ def main(argv=None):
                         help="re-bound or add a push-off parameter")  # fmt: skip
     parser.add_argument("--solver", choices=("slsqp", "cobyqa"), default=LimitConfig.solver,
                         help="the push-off's solver")  # fmt: skip
-    parser.add_argument("--v-z", type=float, default=None, help="take-off v_z [m/s]")
+    parser.add_argument("--v-z", type=float, default=LimitConfig.v_z, help="take-off v_z [m/s]")
     parser.add_argument("--takeoff-pitch", type=float, nargs=2, metavar=("LO", "HI"),
+                        default=LimitConfig.takeoff_pitch_deg,
                         help="the take-off's pelvis pitch within [LO, HI] deg")  # fmt: skip
     parser.add_argument("--tiny", action="store_true", help="the reduced problems of the tests")
     parser.add_argument("--combine", type=Path, nargs="+", metavar="DIR",
@@ -125,7 +129,7 @@ def main(argv=None):
                          takeoff_pitch_deg=None if pitch is None else tuple(pitch))  # fmt: skip
     if args.tiny:
         config = LimitConfig(rotations=tuple(args.rotations), max_iterations=2,
-                             max_evaluations=args.max_evaluations, knots=15,
+                             max_evaluations=args.max_evaluations, knots=15, tuck=None,
                              continuation=(100.0,), reduced=True)  # fmt: skip
     try:
         summary = run(config, args.out, combine=args.combine)

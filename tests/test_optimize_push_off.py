@@ -382,7 +382,8 @@ def tiny_study(tmp_path_factory):
     from systems.optimize_push_off import main
 
     out = tmp_path_factory.mktemp("pushopt") / "study"
-    args = ["--tiny", "--out", str(out), "--max-evaluations", str(TINY_EVALUATIONS)]
+    args = ["--tiny", "--solver", "slsqp", "--out", str(out), "--max-evaluations",
+            str(TINY_EVALUATIONS)]  # fmt: skip
     assert main(args) == 0
     return out, json.loads((out / "summary.json").read_text())
 
@@ -410,8 +411,8 @@ def test_reduced_push_off_reaches_target_and_lowers_peak_ratio(tiny_study):
                                                  "touchdown.H_back": 49.4,
                                                  "touchdown.foot_pitch": -0.42}  # fmt: skip
     data = json.loads((out / "push_off_parameters.json").read_text())
-    assert data["regenerate"] == ("python systems/optimize_push_off.py --tiny --out "
-                                  f"{out} --max-evaluations {TINY_EVALUATIONS}")  # fmt: skip
+    assert data["regenerate"] == ("python systems/optimize_push_off.py --tiny --solver slsqp "
+                                  f"--out {out} --max-evaluations {TINY_EVALUATIONS}")  # fmt: skip
     assert data["bounds"] == {"contact_time": [0.17, 0.23, 0.02],
                               "crouch_posture.hip": [-0.9, -0.4, 0.2]}  # fmt: skip
 
@@ -451,6 +452,42 @@ def test_script_bad_input_exits_2(args, message, capsys, tmp_path):
     err = capsys.readouterr().err.strip().splitlines()
     assert message in err[-1]
     assert not (tmp_path / "x").exists()
+
+
+def test_script_defaults_are_the_showcase_search(monkeypatch, tmp_path):
+    """With no options the script solves the problem the packaged push-off was found by: its
+    parameters, touchdown and recorded bounds, COBYQA bounded by its synthesis budget, and the
+    take-off goals its file records (v_z 4.4 m/s, H 110.04, the pelvis 5-20 deg back). The
+    solve itself is stopped at its call: the reduced study above runs one."""
+    import systems.optimize_push_off as script
+    from drakesynth.errors import StudyError
+    from drakesynth.studies.push_off_programs import (
+        SHOWCASE_PUSH_OFF,
+        SHOWCASE_SEARCH,
+        push_off_config,
+    )
+
+    seen = {}
+
+    def stop(problem, out, solver, starts, workers, max_iterations, max_evaluations, *a, **k):
+        seen.update(problem=problem, solver=solver, iterations=max_iterations,
+                    evaluations=max_evaluations)  # fmt: skip
+        raise StudyError("stopped before the solve")
+
+    monkeypatch.setattr(script, "run", stop)
+    with pytest.raises(SystemExit) as exit_info:
+        script.main(["--out", str(tmp_path / "x")])
+    assert exit_info.value.code == 2
+    problem, recorded = seen["problem"], json.loads(SHOWCASE_PUSH_OFF.read_text())
+    assert seen["solver"] == "cobyqa" and seen["iterations"] == seen["evaluations"] == 200
+    assert {g.name: g.target for g in problem.goals} == pytest.approx(recorded["goals"])
+    pitch = next(g for g in problem.goals if g.name == "pelvis_pitch")
+    lo, hi = (math.radians(x) for x in SHOWCASE_SEARCH["takeoff_pitch_deg"])
+    assert (pitch.target - pitch.width, pitch.target + pitch.width) == pytest.approx((lo, hi))
+    assert {p.name: [p.lower, p.upper, p.scale] for p in problem.parameters} == recorded["bounds"]
+    base = problem.forward.base
+    assert (base.v_cm, base.H_back) == ((-4.6, -0.8), 125.0)
+    assert base == push_off_config(SHOWCASE_PUSH_OFF)
 
 
 def test_script_out_is_a_file_exits_2(capsys, tmp_path):

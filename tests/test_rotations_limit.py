@@ -99,7 +99,32 @@ def test_the_take_off_v_z_and_pitch_band_set_the_push_off_goals():
     assert goals["pelvis_pitch"].target == pytest.approx(math.radians(12.5))
     assert goals["pelvis_pitch"].width == pytest.approx(math.radians(7.5))
     assert takeoff_targets([2.0], 4.4)["2"]["H_back"] == pytest.approx(120.14 * 0.5 * 4.03 / 4.4)
-    assert "pelvis_pitch" not in {g.name for g in push_off_problem_for(4.0, LimitConfig()).goals}
+    free = LimitConfig(takeoff_pitch_deg=None)
+    assert "pelvis_pitch" not in {g.name for g in push_off_problem_for(4.0, free).goals}
+
+
+def test_the_defaults_are_the_search_that_found_the_showcase():
+    """One source for the showcase's search (SHOWCASE_SEARCH): what the packaged push-off,
+    flight and rotations study files record they ran with, and the study's defaults."""
+    from drakesynth.studies.push_off_programs import SHOWCASE_SEARCH
+    from drakesynth.studies.rotations_limit import LimitConfig
+    from drakesynth.studies.rotations_study import ROTATIONS_LIMIT
+
+    push = json.loads(SHOWCASE_PUSH_OFF.read_text())
+    assert push["solver"] == SHOWCASE_SEARCH["solver"] == "cobyqa"
+    assert push["goals"]["v_z_ref"] == SHOWCASE_SEARCH["v_z"]
+    lo, hi = SHOWCASE_SEARCH["takeoff_pitch_deg"]
+    assert push["goals"]["pelvis_pitch"] == pytest.approx(math.radians((lo + hi) / 2))
+    assert f"--takeoff-pitch {lo:g} {hi:g}" in push["regenerate"]
+    flight = json.loads(SHOWCASE_PUSH_OFF.with_name("showcase_flight.json").read_text())
+    assert tuple(flight["info"]["tuck"]) == SHOWCASE_SEARCH["tuck"]
+    study = json.loads(ROTATIONS_LIMIT.read_text())
+    four = next(r for r in study["runs"] if 4.0 in r["config"]["rotations"])["config"]
+    config = LimitConfig()
+    for key in ("solver", "v_z", "takeoff_pitch_deg", "max_evaluations", "tuck"):
+        assert tuple(np.atleast_1d(four[key])) == tuple(np.atleast_1d(SHOWCASE_SEARCH[key]))
+        assert getattr(config, key) == SHOWCASE_SEARCH[key]
+    assert config.start == SHOWCASE_PUSH_OFF
 
 
 def test_cobyqa_is_bounded_by_the_syntheses_and_slsqp_by_its_iterations():
@@ -108,7 +133,7 @@ def test_cobyqa_is_bounded_by_the_syntheses_and_slsqp_by_its_iterations():
     from drakesynth.studies.rotations_limit import LimitConfig, push_iterations
 
     assert push_iterations(LimitConfig(solver="cobyqa", max_evaluations=150)) == 150
-    assert push_iterations(LimitConfig(max_evaluations=150)) == 20
+    assert push_iterations(LimitConfig(solver="slsqp", max_evaluations=150)) == 20
     assert push_iterations(LimitConfig(solver="cobyqa", max_iterations=7)) == 7
 
 

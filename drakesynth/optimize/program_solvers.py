@@ -60,6 +60,13 @@ class SolveResult:
     motion: object = None
 
 
+def default_iterations(solver: str, max_evaluations: int) -> int:
+    """The solver's iteration limit when none is given: 20 for the derivative-based solvers
+    (each iteration costs n + 1 syntheses of finite differences); for COBYQA, whose iterations
+    are single syntheses, the synthesis budget ``max_evaluations`` itself."""
+    return int(max_evaluations) if solver == "cobyqa" else 20
+
+
 def solve(problem: ProgramProblem, u0=None, solver="slsqp", max_iterations=30, tol=1e-4,
           fd_step=0.2, max_evaluations=10**9, cost_scale=0.2,
           progress=None) -> SolveResult:  # fmt: skip

@@ -57,8 +57,10 @@ Two files, both from that touchdown:
   range (take-off ankle at most 0.87 rad) met no goal in 34 syntheses (v_z 2.6-3.1 m/s): the
   push needs the ankle past its typical range.
 
-``optimize_push_off.py``'s default goals are still the SLSQP file's take-off
-(drakesynth.optimize.push_off_problem.SHOWCASE_TAKEOFF); the COBYQA chain set its own.
+The last stage's search, :data:`SHOWCASE_SEARCH` (solver, take-off v_z and pitch band, the
+synthesis budget, and the flight's tuck), is what ``systems/optimize_push_off.py`` (from
+``showcase_push_off.json`` and the bounds it records) and ``systems/rotations_limit.py`` run
+when not told otherwise; a test checks it against the packaged files' own records.
 """
 
 from __future__ import annotations
@@ -68,6 +70,11 @@ from pathlib import Path
 SHOWCASE_PUSH_OFF = Path(__file__).parent / "data" / "showcase_push_off.json"
 #: the SLSQP push-off from the same touchdown, the COBYQA chain's start (module doc)
 PUSH_OFF_SLSQP = SHOWCASE_PUSH_OFF.with_name("push_off_slsqp.json")
+#: The search that found the showcase (module doc): the push-off's solver, take-off v_z [m/s]
+#: and pelvis pitch band [deg], syntheses per search, and the flight's tuck (first knot, last
+#: knot, knee and hip flexed at least [rad]; drakesynth.optimize.flight_goal.FlightGoal.tuck)
+SHOWCASE_SEARCH = dict(solver="cobyqa", v_z=4.4, takeoff_pitch_deg=(5.0, 20.0),
+                       max_evaluations=200, tuck=(10, 32, 2.0, 2.0))  # fmt: skip
 
 
 def push_off_config(path: Path | None = SHOWCASE_PUSH_OFF, base=None):

@@ -28,7 +28,7 @@ from drakesynth.errors import StudyError
 from drakesynth.model.torque_limits import peak_torque_ratio
 from drakesynth.optimize.flight_ocp import FlightGoal, FlightInfeasible, FlightOcpConfig
 from drakesynth.optimize.flight_study import CONTINUATION, optimise_flight
-from drakesynth.optimize.program_solvers import solve
+from drakesynth.optimize.program_solvers import default_iterations, solve
 from drakesynth.optimize.push_off_files import load_bounds, load_parameters
 from drakesynth.optimize.push_off_study import (
     DEFAULT_PARAMETERS,
@@ -38,7 +38,7 @@ from drakesynth.optimize.push_off_study import (
     with_parameters,
     write_study,
 )
-from drakesynth.studies.push_off_programs import SHOWCASE_PUSH_OFF
+from drakesynth.studies.push_off_programs import SHOWCASE_PUSH_OFF, SHOWCASE_SEARCH
 
 
 @dataclass
@@ -49,7 +49,7 @@ class LimitConfig:
     #: the push-off solver's iterations (None: 20 for SLSQP; for COBYQA, whose iterations
     #: are single syntheses, ``max_evaluations`` bounds them)
     max_iterations: int | None = None
-    max_evaluations: int = 70  # push-off syntheses per rotation count (about 13 s each)
+    max_evaluations: int = SHOWCASE_SEARCH["max_evaluations"]  # push-off syntheses per count
     knots: int = 41
     continuation: tuple = CONTINUATION + (1.0,)  # flight torque scales, largest first
     #: a failed flight stage is retried after one at the geometric mean of its scale and the
@@ -62,9 +62,9 @@ class LimitConfig:
     upright_tolerance_deg: float = 5.0
     #: (first, last) knot of the hands' grip on the shins in the flight (None: no grip)
     grip: tuple | None = None
-    #: (first, last, knee_min): the knee flexed at least knee_min [rad] over those flight
-    #: knots (FlightGoal.tuck; None: free, and the flight may pike)
-    tuck: tuple | None = None
+    #: (first, last, knee_min[, hip_min]): the knee (and hip) flexed at least that [rad] over
+    #: those flight knots (FlightGoal.tuck; None: free, and the flight may pike)
+    tuck: tuple | None = SHOWCASE_SEARCH["tuck"]
     #: the touchdown, as ``touchdown.<v_x|v_z|H_back|foot_pitch>`` -> value, applied after
     #: ``start`` (None: the start file's, else PushOffConfig's)
     touchdown: dict | None = None
@@ -74,11 +74,11 @@ class LimitConfig:
     params: tuple = ()
     #: the push-off's solver (drakesynth.optimize.program_solvers.SOLVERS); with "cobyqa" its
     #: first model alone takes 2 n + 1 of the ``max_evaluations`` syntheses
-    solver: str = "slsqp"
-    #: the take-off's v_z [m/s] (None: the SLSQP showcase's, push_off_problem.SHOWCASE_TAKEOFF)
-    v_z: float | None = None
+    solver: str = SHOWCASE_SEARCH["solver"]
+    #: the take-off's v_z [m/s] (None: the SLSQP push-off's, push_off_problem.SHOWCASE_TAKEOFF)
+    v_z: float | None = SHOWCASE_SEARCH["v_z"]
     #: (lo, hi) [deg]: the take-off's pelvis pitch within it (None: free)
-    takeoff_pitch_deg: tuple | None = None
+    takeoff_pitch_deg: tuple | None = SHOWCASE_SEARCH["takeoff_pitch_deg"]
     #: the reduced problems of the tests: the two-parameter push-off (its H_back goal scaled
     #: with N) and the flight at the scales given, on ``knots`` knots
     reduced: bool = False
@@ -207,7 +207,7 @@ def push_iterations(config: LimitConfig) -> int:
     """The push-off solver's iteration limit of ``config`` (LimitConfig.max_iterations)."""
     if config.max_iterations is not None:
         return config.max_iterations
-    return config.max_evaluations if config.solver == "cobyqa" else 20
+    return default_iterations(config.solver, config.max_evaluations)
 
 
 def _stage_lines(progress, rotations):
