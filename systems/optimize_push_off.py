@@ -29,13 +29,13 @@ import matplotlib
 matplotlib.use("Agg")
 
 from drakesynth.errors import StudyError, check_out_dir, exit_on_study_error  # noqa: E402
+from drakesynth.optimize.multi_start import search  # noqa: E402
 from drakesynth.optimize.program_solvers import SOLVERS, default_iterations  # noqa: E402
 from drakesynth.optimize.push_off_files import (  # noqa: E402
     load_bounds,
     load_parameters,
     touchdown_spec,
 )
-from drakesynth.optimize.push_off_search import search  # noqa: E402
 from drakesynth.optimize.push_off_study import (  # noqa: E402
     DEFAULT_PARAMETERS,
     default_problem,
@@ -58,7 +58,7 @@ def build_diagram(values=None, meshcat=None):
 def run(problem, out=None, solver="slsqp", starts=1, workers=1, max_iterations=20,
         max_evaluations=200, replay=True, progress=print, scheduler=None,
         command=None):  # fmt: skip
-    """Multi-start solve of ``problem`` (drakesynth.optimize.push_off_search.search); writes
+    """Multi-start solve of ``problem`` (drakesynth.optimize.multi_start.search); writes
     the study into ``out`` (if given; ``command`` the command line, kept in its parameter
     file). Returns (best SolveResult, summary)."""
     best, summary = search(problem, solver, starts, workers, max_iterations, max_evaluations,

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from drakesynth.model.plant import MUSCLE_JOINTS
+from drakesynth.optimize.multi_start import multi_start, random_starts
 from drakesynth.optimize.program_problem import Goal, Outcome, Parameter, ProgramProblem, soft_peak
-from drakesynth.optimize.program_solvers import multi_start, random_starts, solve
+from drakesynth.optimize.program_solvers import solve
 from drakesynth.optimize.push_off_files import load_bounds, load_parameters
 from drakesynth.optimize.push_off_problem import (
     G,

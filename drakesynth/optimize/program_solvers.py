@@ -277,31 +277,3 @@ def _result(ev, solver, status, converged, iterations, u, u0, wall) -> SolveResu
         start_peaks=dict(first.peaks), history=ev.history, failures=len(ev.failures), u=u,
         start_motion=first.result, motion=out.result,
     )  # fmt: skip
-
-
-def best_result(results: list[SolveResult]) -> SolveResult:
-    """The lowest-cost result among those that reach the target (else the least violating)."""
-    reached = [r for r in results if r.target_reached and r.cost is not None]
-    if reached:
-        return min(reached, key=lambda r: r.cost)
-    return min(results, key=lambda r: sum(abs(e) for e in r.goal_errors.values()) or np.inf)
-
-
-def multi_start(problem: ProgramProblem, starts, mapper=map, **solve_kwargs) -> list:
-    """solve(problem, u0) for every scaled start point u0 in ``starts``, through ``mapper``
-    (map-like: builtin map, concurrent.futures Executor.map, ...; the problem must then pickle)."""
-    return list(mapper(functools.partial(_solve_from, problem, solve_kwargs), list(starts)))
-
-
-def _solve_from(problem, solve_kwargs, u0):
-    return solve(problem, u0, **solve_kwargs)
-
-
-def random_starts(problem: ProgramProblem, count: int, spread=0.5, seed=0) -> list:
-    """The problem's start and ``count - 1`` points drawn uniformly within +-spread (scaled
-    units) of it, clipped to the bounds."""
-    rng = np.random.default_rng(seed)
-    lo, hi = problem.bounds_u()
-    n = len(problem.parameters)
-    return [np.zeros(n)] + [np.clip(rng.uniform(-spread, spread, n), lo, hi)
-                            for _ in range(count - 1)]  # fmt: skip

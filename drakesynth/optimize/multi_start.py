@@ -1,22 +1,27 @@
-"""A multi-start search of a push-off program problem (METHOD.md section 6), serial or on Dask.
+"""Multi-start searches of a program problem (METHOD.md section 6), serial or on Dask.
 
 The starts are drawn around the problem's start (``random_starts``, spread 0.5 of each
 parameter's scale; one start is the start itself), each solved by
-drakesynth.optimize.program_solvers; with ``workers`` > 1 or a Dask scheduler address they
-run on drakesynth.sweeps (a local cluster of processes, or the scheduler's workers). The best
-is the lowest cost among those that reached every take-off goal (``best_result``).
+drakesynth.optimize.program_solvers.solve through a map (``multi_start``); ``search`` runs
+the push-off's, on drakesynth.sweeps with ``workers`` > 1 or a Dask scheduler address (a
+local cluster of processes, or the scheduler's workers). The best is the lowest cost among
+those that reached every goal (``best_result``).
 """
 
 from __future__ import annotations
 
+import functools
 import time
 
+import numpy as np
+
 from drakesynth.errors import StudyError
-from drakesynth.optimize.program_solvers import best_result, multi_start, random_starts
+from drakesynth.optimize.program_problem import ProgramProblem
+from drakesynth.optimize.program_solvers import SolveResult, solve
 from drakesynth.optimize.push_off_study import summary_of
 from drakesynth.sweeps.runner import dask_map
 
-__all__ = ["search"]
+__all__ = ["best_result", "multi_start", "random_starts", "search"]
 
 
 def search(
@@ -57,3 +62,31 @@ def search(
         synthesis_wall_time_s=best.start_motion[1]["wall_time"],
     )  # fmt: skip
     return best, summary_of(best, problem, extra)
+
+
+def best_result(results: list[SolveResult]) -> SolveResult:
+    """The lowest-cost result among those that reach the target (else the least violating)."""
+    reached = [r for r in results if r.target_reached and r.cost is not None]
+    if reached:
+        return min(reached, key=lambda r: r.cost)
+    return min(results, key=lambda r: sum(abs(e) for e in r.goal_errors.values()) or np.inf)
+
+
+def multi_start(problem: ProgramProblem, starts, mapper=map, **solve_kwargs) -> list:
+    """solve(problem, u0) for every scaled start point u0 in ``starts``, through ``mapper``
+    (map-like: builtin map, concurrent.futures Executor.map, ...; the problem must then pickle)."""
+    return list(mapper(functools.partial(_solve_from, problem, solve_kwargs), list(starts)))
+
+
+def _solve_from(problem, solve_kwargs, u0):
+    return solve(problem, u0, **solve_kwargs)
+
+
+def random_starts(problem: ProgramProblem, count: int, spread=0.5, seed=0) -> list:
+    """The problem's start and ``count - 1`` points drawn uniformly within +-spread (scaled
+    units) of it, clipped to the bounds."""
+    rng = np.random.default_rng(seed)
+    lo, hi = problem.bounds_u()
+    n = len(problem.parameters)
+    return [np.zeros(n)] + [np.clip(rng.uniform(-spread, spread, n), lo, hi)
+                            for _ in range(count - 1)]  # fmt: skip
