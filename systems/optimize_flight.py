@@ -19,7 +19,7 @@ import argparse
 import math
 from pathlib import Path
 
-from drakesynth.errors import StudyError, exit_on_study_error
+from drakesynth.errors import StudyError, check_out_dir, exit_on_study_error
 from drakesynth.model.torque_limits import peak_torque_ratio
 from drakesynth.optimize.flight_costs import COSTS
 from drakesynth.optimize.flight_ocp import FlightGoal, FlightInfeasible, FlightOcpConfig
@@ -128,7 +128,9 @@ def main(argv=None):
     p.add_argument("--save-programs", type=Path, help="write the flight's programs (JSON) here "
                    "after each solved stage (a failed stage leaves the lowest solved)")  # fmt: skip
     args = p.parse_args(argv)
+    check_out_dir(p, args.out)
     a, numbers = args, [args.rotations, args.torque_scale, args.H, args.vx, args.landing_tolerance]
+    tuck_end = a.tuck[1] if a.tuck is not None and len(a.tuck) > 1 else -1.0  # -1: no tuck
 
     def positive(value, strict=True):  # None (not given) passes
         return value is None or math.isfinite(value) and (value > 0 if strict else value >= 0)
@@ -151,8 +153,8 @@ def main(argv=None):
         (not positive(a.horizon), f"--horizon must be positive, got {a.horizon}"),
         (a.tuck is not None and len(a.tuck) not in (3, 4),
          f"--tuck takes FIRST LAST KNEE [HIP], got {len(a.tuck or ())} numbers"),
-        (a.tuck is not None and len(a.tuck) > 1 and not a.tuck[1] < a.knots,
-         f"--tuck ends at knot {(a.tuck or [0, 0])[1]:g}; the flight has --knots {a.knots}"),
+        (not tuck_end < a.knots,
+         f"--tuck ends at knot {tuck_end:g}; the flight has --knots {a.knots}"),
     ):  # fmt: skip
         if bad:
             p.error(message)

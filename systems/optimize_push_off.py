@@ -76,7 +76,8 @@ def main(argv=None):
     parser.add_argument("--v-z", type=float, default=SHOWCASE_SEARCH["v_z"],
                         help="take-off v_z [m/s]")  # fmt: skip
     parser.add_argument("--cost", choices=("peak", "effort"), default="peak")
-    parser.add_argument("--solver", choices=SOLVERS, default=SHOWCASE_SEARCH["solver"])
+    parser.add_argument("--solver", choices=SOLVERS, default=None,
+                        help="default cobyqa (--tiny: slsqp)")  # fmt: skip
     parser.add_argument("--starts", type=int, default=1, help="multi-start points")
     parser.add_argument("--workers", type=int, default=1, help="Dask processes for the starts")
     parser.add_argument("--scheduler", default=None, help="Dask scheduler address for the starts")
@@ -94,10 +95,11 @@ def main(argv=None):
     parser.add_argument("--touchdown", type=float, nargs=3, metavar=("VX", "VZ", "H"),
                         help="touchdown CoM velocity [m/s] and momentum [kg m^2/s]")  # fmt: skip
     parser.add_argument("--foot-pitch", type=float, default=None, help="touchdown [rad]")
-    parser.add_argument("--takeoff-pitch", type=float, nargs=2, metavar=("LO", "HI"),
-                        default=SHOWCASE_SEARCH["takeoff_pitch_deg"],
-                        help="take-off pelvis pitch in [LO, HI] deg (backward +)")  # fmt: skip
-    parser.add_argument("--free-pitch", action="store_true", help="no take-off pitch band")
+    pitch_options = parser.add_mutually_exclusive_group()
+    pitch_options.add_argument("--takeoff-pitch", type=float, nargs=2, metavar=("LO", "HI"),
+                               default=SHOWCASE_SEARCH["takeoff_pitch_deg"],
+                               help="take-off pelvis pitch in [LO, HI] deg")  # fmt: skip
+    pitch_options.add_argument("--free-pitch", action="store_true", help="no pitch band")
     parser.add_argument("--takeoff-v-x", type=float, nargs=2, metavar=("LO", "HI"),
                         help="the take-off's horizontal CoM velocity within [LO, HI] m/s "
                         "(backward -): the push-off brakes the travel")  # fmt: skip
@@ -105,6 +107,8 @@ def main(argv=None):
     parser.add_argument("--no-replay", action="store_true")
     args = parser.parse_args(argv)
     check_out_dir(parser, args.out)
+    if args.solver is None:
+        args.solver = "slsqp" if args.tiny else SHOWCASE_SEARCH["solver"]
     if args.max_iterations is None:
         args.max_iterations = default_iterations(args.solver, args.max_evaluations)
     for name in ("rotations", "starts", "workers", "max_evaluations", "max_iterations"):

@@ -76,6 +76,7 @@ def main(argv=None):
     parser.add_argument("--tuck", type=float, nargs="+", metavar="FIRST LAST KNEE [HIP]",
                         default=LimitConfig.tuck, help="knee (and hip) flexed >= KNEE (HIP) "
                         "rad over these flight knots")  # fmt: skip
+    parser.add_argument("--no-tuck", action="store_true", help="the flight may pike")
     parser.add_argument("--touchdown", type=float, nargs=3, metavar=("VX", "VZ", "H"),
                         help="touchdown CoM velocity [m/s] and momentum [kg m^2/s]")  # fmt: skip
     parser.add_argument("--foot-pitch", type=float, default=None, help="touchdown [rad]")
@@ -84,9 +85,11 @@ def main(argv=None):
     parser.add_argument("--solver", choices=("slsqp", "cobyqa"), default=LimitConfig.solver,
                         help="the push-off's solver")  # fmt: skip
     parser.add_argument("--v-z", type=float, default=LimitConfig.v_z, help="take-off v_z [m/s]")
-    parser.add_argument("--takeoff-pitch", type=float, nargs=2, metavar=("LO", "HI"),
-                        default=LimitConfig.takeoff_pitch_deg,
-                        help="the take-off's pelvis pitch within [LO, HI] deg")  # fmt: skip
+    pitch_options = parser.add_mutually_exclusive_group()
+    pitch_options.add_argument("--takeoff-pitch", type=float, nargs=2, metavar=("LO", "HI"),
+                               default=LimitConfig.takeoff_pitch_deg,
+                               help="the take-off's pelvis pitch within [LO, HI] deg")  # fmt: skip
+    pitch_options.add_argument("--free-pitch", action="store_true", help="no pitch band")
     parser.add_argument("--tiny", action="store_true", help="the reduced problems of the tests")
     parser.add_argument("--combine", type=Path, nargs="+", metavar="DIR",
                         help="no study: one summary and figure of these runs' rows")  # fmt: skip
@@ -100,17 +103,17 @@ def main(argv=None):
         parser.error(f"--start {args.start}: no such file; give a push_off_parameters.json")
     if args.v_z is not None and not (math.isfinite(args.v_z) and args.v_z > 0):
         parser.error("--v-z must be > 0 (an upward take-off)")
-    pitch = args.takeoff_pitch
+    pitch = None if args.free_pitch else args.takeoff_pitch
     if pitch is not None and not (all(map(math.isfinite, pitch)) and pitch[0] < pitch[1]):
         parser.error(f"--takeoff-pitch: need LO < HI in deg, got {pitch}")
     grip = tuple(args.grip) if args.grip else None
     if grip and not 0 < grip[0] < grip[1] < args.knots - 1:
         parser.error(f"--grip {grip[0]} {grip[1]}: need 0 < FIRST < LAST < {args.knots - 1}")
     try:
-        tuck = FlightGoal(tuck=tuple(args.tuck)).tuck if args.tuck else None
+        tuck = FlightGoal(tuck=tuple(args.tuck)).tuck if args.tuck and not args.no_tuck else None
     except ValueError as err:
         parser.error(f"--tuck: {err}")
-    if tuck and not tuck[1] < args.knots:
+    if tuck and not args.tiny and not tuck[1] < args.knots:
         parser.error(f"--tuck ends at knot {tuck[1]}; the flight has --knots {args.knots}")
     if args.start is not None and not args.tiny:
         try:
@@ -130,6 +133,7 @@ def main(argv=None):
     if args.tiny:
         config = LimitConfig(rotations=tuple(args.rotations), max_iterations=2,
                              max_evaluations=args.max_evaluations, knots=15, tuck=None,
+                             solver="slsqp", v_z=None, takeoff_pitch_deg=None,
                              continuation=(100.0,), reduced=True)  # fmt: skip
     try:
         summary = run(config, args.out, combine=args.combine)

@@ -129,7 +129,7 @@ def test_script_smoke_writes_the_main_job_layout(tmp_path):
     assert (out / "figures" / "torques_synthesised_vs_optimised.png").is_file()
 
 
-def test_script_bad_input_is_one_line_and_exit_2(capsys):
+def test_script_bad_input_is_one_line_and_exit_2(capsys, tmp_path):
     from systems.optimize_flight import main
 
     with pytest.raises(SystemExit) as err:
@@ -154,12 +154,17 @@ def test_script_bad_input_is_one_line_and_exit_2(capsys):
     assert err.value.code == 2 and "--warm-programs nowhere.json: no such file" in (
         capsys.readouterr().err
     )
+    (tmp_path / "a_file").write_text("")
+    with pytest.raises(SystemExit) as err:  # refused before the optimisation, not after
+        main(["--vz", "6", "--out", str(tmp_path / "a_file")])
+    assert err.value.code == 2 and "is a file, not a folder" in capsys.readouterr().err
     with pytest.raises(SystemExit) as err:
         main(["--landing-rate", "-2"])
     assert err.value.code == 2 and "--landing-rate must be a rate >= 0" in capsys.readouterr().err
     for tuck, message in ((["10", "45", "2"], "--tuck ends at knot 45; the flight has --knots 41"),
                           (["10", "30", "3"], "FlightGoal.tuck must be"),
-                          (["10", "30"], "--tuck takes FIRST LAST KNEE [HIP], got 2")):  # fmt: skip
+                          (["10", "30"], "--tuck takes FIRST LAST KNEE [HIP], got 2"),
+                          (["5"], "--tuck takes FIRST LAST KNEE [HIP], got 1")):  # fmt: skip
         with pytest.raises(SystemExit) as err:
             main(["--vz", "6", "--tuck", *tuck])
         assert err.value.code == 2 and message in capsys.readouterr().err

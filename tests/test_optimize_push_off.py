@@ -383,8 +383,7 @@ def tiny_study(tmp_path_factory):
     from systems.optimize_push_off import main
 
     out = tmp_path_factory.mktemp("pushopt") / "study"
-    args = ["--tiny", "--solver", "slsqp", "--out", str(out), "--max-evaluations",
-            str(TINY_EVALUATIONS)]  # fmt: skip
+    args = ["--tiny", "--out", str(out), "--max-evaluations", str(TINY_EVALUATIONS)]
     assert main(args) == 0
     return out, json.loads((out / "summary.json").read_text())
 
@@ -412,8 +411,8 @@ def test_reduced_push_off_reaches_target_and_lowers_peak_ratio(tiny_study):
                                                  "touchdown.H_back": 49.4,
                                                  "touchdown.foot_pitch": -0.42}  # fmt: skip
     data = json.loads((out / "push_off_parameters.json").read_text())
-    assert data["regenerate"] == ("python systems/optimize_push_off.py --tiny --solver slsqp "
-                                  f"--out {out} --max-evaluations {TINY_EVALUATIONS}")  # fmt: skip
+    assert data["regenerate"] == ("python systems/optimize_push_off.py --tiny --out "
+                                  f"{out} --max-evaluations {TINY_EVALUATIONS}")  # fmt: skip
     assert data["bounds"] == {"contact_time": [0.17, 0.23, 0.02],
                               "crouch_posture.hip": [-0.9, -0.4, 0.2]}  # fmt: skip
 
@@ -442,6 +441,7 @@ def test_study_folder_has_figures_replay_and_start(tiny_study):
         (["--foot-pitch", "1.2"], "--foot-pitch: the foot pitch must lie in [-0.9, 0.3] rad"),
         (["--takeoff-pitch", "15", "5"], "--takeoff-pitch: need LO < HI in deg"),
         (["--takeoff-v-x", "-2", "-3"], "--takeoff-v-x: need LO < HI in m/s"),
+        (["--free-pitch", "--takeoff-pitch", "5", "20"], "not allowed with argument"),
     ],
 )
 def test_script_bad_input_exits_2(args, message, capsys, tmp_path):

@@ -120,11 +120,12 @@ def test_the_defaults_are_the_search_that_found_the_showcase():
     assert tuple(flight["info"]["tuck"]) == SHOWCASE_SEARCH["tuck"]
     study = json.loads(ROTATIONS_LIMIT.read_text())
     four = next(r for r in study["runs"] if 4.0 in r["config"]["rotations"])["config"]
-    config = LimitConfig()
     for key in ("solver", "v_z", "takeoff_pitch_deg", "max_evaluations", "tuck"):
         assert tuple(np.atleast_1d(four[key])) == tuple(np.atleast_1d(SHOWCASE_SEARCH[key]))
-        assert getattr(config, key) == SHOWCASE_SEARCH[key]
-    assert config.start == SHOWCASE_PUSH_OFF
+    config = LimitConfig()
+    assert (config.solver, config.v_z, config.takeoff_pitch_deg, config.max_evaluations,
+            config.tuck, config.start) == ("cobyqa", 4.4, (5.0, 20.0), 200,
+                                           (10, 32, 2.0, 2.0), SHOWCASE_PUSH_OFF)  # fmt: skip
 
 
 def test_cobyqa_is_bounded_by_the_syntheses_and_slsqp_by_its_iterations():
@@ -159,6 +160,9 @@ def test_the_reduced_study_writes_both_optimisations_whole(tmp_path):
     out = tmp_path / "limit"
     assert main(["--tiny", "--rotations", "4", "--max-evaluations", "3", "--out", str(out)]) == 0
     summary = json.loads((out / "summary.json").read_text())
+    config = summary["config"]  # the reduced problems: SLSQP, no take-off band, no tuck
+    assert (config["solver"], config["v_z"], config["takeoff_pitch_deg"], config["tuck"]) == (
+        "slsqp", None, None, None)  # fmt: skip
     (r,) = summary["rows"]
     push, flight = r["push_off"], r["flight"]
     assert r["rotations"] == 4.0 and flight["solved"] and flight["lowest_scale"] == 100.0

@@ -1,4 +1,4 @@
-"""Solvers of a ProgramProblem (drakesynth.optimize.program_problem) and the multi-start.
+"""Solvers of a ProgramProblem (drakesynth.optimize.program_problem), one start each.
 
 - ``"slsqp"``: scipy's SLSQP. Its line search asks for values only, so a line-search point
   costs one synthesis and a gradient n more (forward differences): the cheapest per
@@ -19,8 +19,8 @@ COBYQA 5.79 -> 5.31 (16 syntheses each); on the showcase's 14 parameters from th
 file, where SLSQP stopped at once, COBYQA 5.80 -> 3.87 in 200 (studies.push_off_programs).
 
 Decision vector (scaled): z = (u, s) for the peak cost (minimise s, s >= r_j(u)), z = u for
-the effort cost. :func:`multi_start` maps :func:`solve` over start points with any mapper
-(builtin map, an executor's map, a Dask client's), so it can be handed to a sweep.
+the effort cost. drakesynth.optimize.multi_start maps :func:`solve` over start points with
+any mapper (builtin map, an executor's map, a Dask client's), so it can be handed to a sweep.
 """
 
 from __future__ import annotations

@@ -19,7 +19,8 @@ Two files, both from that touchdown:
         --touchdown -4.6 -0.8 125 --foot-pitch -0.556754 \
         --param contact_time=0.1:0.23:0.02 --param touchdown_rates.knee=0:12:2 \
         --param touchdown_rates.hip=-4:12:2 --param touchdown.foot_pitch=-0.7:-0.2:0.1 \
-        --param touchdown_rates.ankle=-4:8:2 --max-evaluations 200 --max-iterations 30
+        --param touchdown_rates.ankle=-4:8:2 --max-evaluations 200 --max-iterations 30 \
+        --solver slsqp --v-z 4.03 --free-pitch
 
   (201 syntheses; 9.51 -> 5.80, the lumbar 2 ms after touchdown; every take-off goal met:
   H 120.1, v_z 4.03 m/s). SLSQP with its finite differences stopped there (the peak cost is
@@ -35,7 +36,8 @@ Two files, both from that touchdown:
           --start drakesynth/studies/data/push_off_slsqp.json --touchdown -4.6 -0.8 125 \
           --param contact_time=0.1:0.23:0.02 --param touchdown_rates.knee=0:12:2 \
           --param touchdown.foot_pitch=-0.7:-0.2:0.1 --param touchdown_rates.ankle=-4:8:2 \
-          --param touchdown_rates.hip=-4:12:2 --max-evaluations 200 --max-iterations 400
+          --param touchdown_rates.hip=-4:12:2 --max-evaluations 200 --max-iterations 400 \
+          --v-z 4.03 --free-pitch
 
   2. ``--start <A>/push_off_parameters.json``, the bounds that held it widened
      (``touchdown_rates.hip=-4:16:2 crouch_posture.hip=-0.9:0:0.2
@@ -57,10 +59,14 @@ Two files, both from that touchdown:
   range (take-off ankle at most 0.87 rad) met no goal in 34 syntheses (v_z 2.6-3.1 m/s): the
   push needs the ankle past its typical range.
 
-The last stage's search, :data:`SHOWCASE_SEARCH` (solver, take-off v_z and pitch band, the
-synthesis budget, and the flight's tuck), is what ``systems/optimize_push_off.py`` (from
-``showcase_push_off.json`` and the bounds it records) and ``systems/rotations_limit.py`` run
-when not told otherwise; a test checks it against the packaged files' own records.
+:data:`SHOWCASE_SEARCH` is the search of the last stage (solver, take-off v_z and pitch band)
+and of its flight (the tuck), with the rotations study's budget of 200 syntheses (the last
+stage had 250): what ``systems/optimize_push_off.py`` (from ``showcase_push_off.json`` and
+the bounds it records) and ``systems/rotations_limit.py`` run when not told otherwise; a test
+checks it against the packaged files' own records. The SLSQP file and stages 1-3 ran at the
+defaults of their day, the SLSQP take-off's goals (v_z 4.03 m/s, no pitch band): the
+commands above and the SLSQP file's ``regenerate`` entry give them as ``--v-z 4.03
+--free-pitch`` (and ``--solver slsqp``); stages 2 and 3 need the same.
 """
 
 from __future__ import annotations
@@ -71,8 +77,8 @@ SHOWCASE_PUSH_OFF = Path(__file__).parent / "data" / "showcase_push_off.json"
 #: the SLSQP push-off from the same touchdown, the COBYQA chain's start (module doc)
 PUSH_OFF_SLSQP = SHOWCASE_PUSH_OFF.with_name("push_off_slsqp.json")
 #: The search that found the showcase (module doc): the push-off's solver, take-off v_z [m/s]
-#: and pelvis pitch band [deg], syntheses per search, and the flight's tuck (first knot, last
-#: knot, knee and hip flexed at least [rad]; drakesynth.optimize.flight_goal.FlightGoal.tuck)
+#: and pelvis pitch band [deg], syntheses per search (the rotations study's), and the flight's
+#: tuck (first knot, last knot, knee and hip flexed at least [rad]; FlightGoal.tuck)
 SHOWCASE_SEARCH = dict(solver="cobyqa", v_z=4.4, takeoff_pitch_deg=(5.0, 20.0),
                        max_evaluations=200, tuck=(10, 32, 2.0, 2.0))  # fmt: skip
 
