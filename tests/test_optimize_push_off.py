@@ -247,6 +247,26 @@ def test_configure_sets_named_program_parameters():
     assert push_off_programs(cfg)["hip"](0.0)[0] == pytest.approx(-0.4)  # its first knot
 
 
+def test_a_hinge_crouch_time_is_a_parameter_that_starts_at_the_shared_one():
+    """``crouch_fractions.<hinge>``: unset it is the shared crouch_fraction (the optimiser's
+    start) and absent from the program values (a file does not pin it); set, it is that
+    hinge's own knot time and the file keeps it."""
+    from drakesynth.optimize.push_off_problem import program_values, start_value
+    from drakesynth.phases.support import PushOffConfig
+
+    base = PushOffConfig(crouch_fraction=0.42)
+    assert start_value(base, "crouch_fractions.knee") == 0.42
+    assert not any(n.startswith("crouch_fractions.") for n in program_values(base))
+    cfg = configure(base, {"crouch_fractions.knee": 0.3})
+    assert cfg.crouch_fractions == {"knee": 0.3} and base.crouch_fractions == {}
+    assert start_value(cfg, "crouch_fractions.knee") == 0.3
+    assert start_value(cfg, "crouch_fractions.hip") == 0.42
+    assert {n: v for n, v in program_values(cfg).items() if n.startswith("crouch_f")} == {
+        "crouch_fraction": 0.42, "crouch_fractions.knee": 0.3}  # fmt: skip
+    with pytest.raises(ValueError, match="unknown push-off parameter 'crouch_fractions.toe'"):
+        configure(base, {"crouch_fractions.toe": 0.3})
+
+
 def test_configure_sets_the_touchdown_and_reads_it_back():
     from drakesynth.optimize.push_off_problem import start_value, touchdown_values
     from drakesynth.phases.support import PushOffConfig

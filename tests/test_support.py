@@ -169,6 +169,23 @@ def test_bad_push_off_config_is_refused():
         push_off_programs(PushOffConfig(crouch_fraction=1.2))
 
 
+def test_a_hinge_with_its_own_crouch_time_passes_its_crouch_knot_then():
+    """crouch_fractions: the knee's crouch knot at 0.30 of the contact, the others at the
+    shared crouch_fraction; the take-off knot unchanged; a fraction outside (0, 1) refused."""
+    cfg = PushOffConfig(crouch_fractions={"knee": 0.30}, crouch_rates={"knee": -1.5})
+    T = cfg.contact_time
+    chains = push_off_programs(cfg)
+    x, xd, _ = chains["knee"](0.30 * T)
+    assert (x, xd) == (pytest.approx(cfg.crouch_posture["knee"], abs=1e-12),
+                       pytest.approx(-1.5, abs=1e-12))  # fmt: skip
+    assert chains["knee"](cfg.crouch_fraction * T)[0] != pytest.approx(cfg.crouch_posture["knee"])
+    x, xd, _ = chains["hip"](cfg.crouch_fraction * T)
+    assert x == pytest.approx(cfg.crouch_posture["hip"], abs=1e-12) and xd == 0.0
+    assert chains["knee"](T)[0] == pytest.approx(cfg.takeoff_posture["knee"], abs=1e-12)
+    with pytest.raises(ValueError, match="each of crouch_fractions too"):
+        push_off_programs(PushOffConfig(crouch_fractions={"ankle": 1.0}))
+
+
 def test_push_off_programs_pass_their_knots_with_the_given_rates():
     """Each hinge's chain: touchdown posture and rate at t = 0, the crouch posture at
     crouch_fraction * contact_time with its crouch rate (0 unless named), the take-off posture

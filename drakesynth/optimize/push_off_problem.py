@@ -6,7 +6,8 @@ Parameter names address the push-off configuration (drakesynth.phases.support.Pu
 ``"crouch_posture.knee"``, ``"takeoff_posture.hip"``, ``"takeoff_rates.ankle"``,
 ``"crouch_rates.shoulder"``, ``"touchdown_rates.knee"`` (knot values and knot rates of one
 hinge's span chain); ``"touchdown_posture.hip"`` sets the touchdown's hinge angle, which is
-also the first knot of that hinge's chain.
+also the first knot of that hinge's chain; ``"crouch_fractions.knee"`` that hinge's own
+crouch knot time (a fraction of the contact time; unset, the shared ``crouch_fraction``).
 
 The goal quantities at take-off (the first sample without contact force):
 - ``H_back``: central angular momentum, backward positive [kg m^2/s] (constant in flight);
@@ -50,6 +51,7 @@ DICT_FIELDS = (
     "takeoff_posture",
     "takeoff_rates",
     "touchdown_rates",
+    "crouch_fractions",
 )
 TIME_FIELDS = ("contact_time", "crouch_fraction", "hold_time")
 #: The touchdown state's numbers, addressed as ``"touchdown.<name>"``: the CoM velocity
@@ -95,10 +97,14 @@ def touchdown_values(cfg) -> dict:
 
 def program_values(cfg) -> dict:
     """The programs of the push-off configuration ``cfg`` as ``configure`` names -> values
-    (the knot times, and every hinge's knot values and rates; a rate not given is 0)."""
+    (the knot times, and every hinge's knot values and rates; a rate not given is 0; a hinge's
+    own crouch time only where it is set)."""
     out = {name: float(getattr(cfg, name)) for name in TIME_FIELDS}
     for head in DICT_FIELDS:
-        out.update({f"{head}.{j}": float(getattr(cfg, head).get(j, 0.0)) for j in MUSCLE_JOINTS})
+        values = getattr(cfg, head)
+        joints = [j for j in MUSCLE_JOINTS if j in values] if head == "crouch_fractions" else (
+            MUSCLE_JOINTS)  # fmt: skip
+        out.update({f"{head}.{j}": float(values.get(j, 0.0)) for j in joints})
     return out
 
 
@@ -228,4 +234,7 @@ def push_off_problem(parameters, targets: dict, base=None, cost="peak", tol=0.00
 
 def start_value(base, name: str) -> float:
     configure(base, {name: 0.0})  # validates the name
+    head, _, joint = name.partition(".")
+    if head == "crouch_fractions":  # unset: the shared crouch time
+        return float(base.crouch_fractions.get(joint, base.crouch_fraction))
     return {**program_values(base), **touchdown_values(base)}[name]

@@ -224,7 +224,7 @@ def save_parameters(path, result, problem, command=None) -> Path:
     ran = configure(base, result.values)  # a touchdown parameter overrides the base's
     default = program_values(PushOffConfig())
     fixed = {n: v for n, v in program_values(base).items()  # set by the start, not optimised
-             if n not in result.values and v != default[n]}  # fmt: skip
+             if n not in result.values and v != default.get(n)}  # fmt: skip
     data = dict(
         format=PARAMETERS_FORMAT, parameters=result.values, fixed=fixed,
         bounds={p.name: [p.lower, p.upper, p.scale] for p in problem.parameters},

@@ -47,7 +47,9 @@ class PushOffConfig:
     phase's clock: touchdown -> ``crouch_posture`` with ``crouch_rates`` (default at rest;
     t = crouch_fraction * contact_time) -> ``takeoff_posture`` with ``takeoff_rates`` at
     contact_time -> rest after ``hold_time``. A hinge not named in a rates dict has rate 0
-    there. The phase ends at take-off, found by a witness function.
+    there. ``crouch_fractions`` (hinge -> fraction) moves one hinge's crouch knot to its own
+    time, so the hinges can extend in sequence (a hinge not named uses ``crouch_fraction``).
+    The phase ends at take-off, found by a witness function.
 
     The foot's contact points arrive with the velocity the touchdown state gives them
     (summary ``touchdown_point_velocity_m_s``; the default: balls of the feet at (-0.7, -2.7)
@@ -68,24 +70,28 @@ class PushOffConfig:
     takeoff_rates: dict = field(default_factory=lambda: dict(TAKEOFF_RATES))
     contact_time: float = 0.195
     crouch_fraction: float = 0.435
+    crouch_fractions: dict = field(default_factory=dict)
     hold_time: float = 0.04
     max_time: float = 0.6
 
 
 def push_off_programs(cfg: PushOffConfig) -> dict:
     """Joint name -> SpanChain for the nine muscular hinges."""
-    if not (0.0 < cfg.crouch_fraction < 1.0 and cfg.contact_time > 0 and cfg.hold_time > 0):
+    fractions = {j: cfg.crouch_fractions.get(j, cfg.crouch_fraction) for j in MUSCLE_JOINTS}
+    if not (all(0.0 < f < 1.0 for f in fractions.values()) and cfg.contact_time > 0
+            and cfg.hold_time > 0):  # fmt: skip
         raise ValueError(
-            "PushOffConfig: need contact_time > 0, hold_time > 0 and 0 < crouch_fraction < 1, "
-            f"got {cfg.contact_time}, {cfg.hold_time}, {cfg.crouch_fraction}"
+            "PushOffConfig: need contact_time > 0, hold_time > 0 and 0 < crouch_fraction < 1 "
+            f"(each of crouch_fractions too), got {cfg.contact_time}, {cfg.hold_time}, "
+            f"{cfg.crouch_fraction}, {cfg.crouch_fractions}"
         )
     for label in ("touchdown_posture", "crouch_posture", "takeoff_posture"):
         missing = [j for j in MUSCLE_JOINTS if j not in getattr(cfg, label)]
         if missing:
             raise ValueError(f"PushOffConfig.{label} lacks the hinges {missing}; give all nine")
-    T, tc = cfg.contact_time, cfg.crouch_fraction * cfg.contact_time
-    out = {}
+    T, out = cfg.contact_time, {}
     for j in MUSCLE_JOINTS:
+        tc = fractions[j] * T
         x0, x1, x2 = (cfg.touchdown_posture[j], cfg.crouch_posture[j], cfg.takeoff_posture[j])
         r0, r2 = cfg.touchdown_rates.get(j, 0.0), cfg.takeoff_rates.get(j, 0.0)
         r1 = cfg.crouch_rates.get(j, 0.0)
