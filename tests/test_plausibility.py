@@ -71,6 +71,23 @@ def test_total_positive_power_by_phase():
     assert masked["power"]["peak_total_positive_W"] == 800.0
 
 
+def test_a_hinge_past_both_ends_of_its_range_names_both():
+    """The default run's ankle: dorsiflexed to -0.52 rad in the crouch and plantarflexed to
+    1.24 at take-off, against [-0.35, 0.87]: 0.17 below and 0.37 above, both printed."""
+    from drakesynth.model.joint_ranges import ANATOMICAL_RANGES
+    from drakesynth.outputs.plausibility import angle_report
+
+    lo, hi = ANATOMICAL_RANGES["ankle"]
+    q = np.array([[lo - 0.17], [0.0], [hi + 0.37]])
+    (ankle,) = angle_report(q, ["ankle"]).values()
+    assert (ankle["below_rad"], ankle["above_rad"], ankle["beyond_rad"]) == pytest.approx(
+        (0.17, 0.37, 0.37))  # fmt: skip
+    tau, power = samples(3)
+    report = plausibility_report(tau, power, HINGES, mass=65.0, q=q, q_names=["ankle"])
+    line = next(x for x in report_lines(report) if x.strip().startswith("ankle angle"))
+    assert "EXCEEDS by 0.37 rad (0.17 below, 0.37 above)" in line
+
+
 def test_angles_against_the_anatomical_ranges():
     from drakesynth.model.joint_ranges import ANATOMICAL_RANGES
 
@@ -91,4 +108,6 @@ def test_angles_against_the_anatomical_ranges():
     assert [f.split()[0] for f in report["flags"]] == ["knee", "elbow"]
     lines = report_lines(report)
     knee = [line for line in lines if line.strip().startswith("knee angle")]
-    assert len(knee) == 1 and "EXCEEDS by 1.50" in knee[0]
+    assert len(knee) == 1 and "EXCEEDS by 1.50 rad (1.50 above)" in knee[0]
+    elbow = next(line for line in lines if line.strip().startswith("elbow angle"))
+    assert "EXCEEDS by 0.20 rad (0.20 below)" in elbow

@@ -132,7 +132,8 @@ def plausibility_report(
 
 def angle_report(q, q_names) -> dict:
     """Hinge -> least and largest angle [rad], its anatomical range, by how much it is passed
-    (0 within) and whether that exceeds ANGLE_TOLERANCE."""
+    below and above (0 within; ``beyond_rad`` the larger) and whether that exceeds
+    ANGLE_TOLERANCE."""
     q = np.asarray(q, float)
     out = {}
     for name in MUSCLE_JOINTS:
@@ -140,9 +141,11 @@ def angle_report(q, q_names) -> dict:
             continue
         x = q[:, list(q_names).index(name)]
         lo, hi = ANATOMICAL_RANGES[name]
-        beyond = max(lo - x.min(initial=lo), x.max(initial=hi) - hi, 0.0)
+        below, above = max(lo - x.min(initial=lo), 0.0), max(x.max(initial=hi) - hi, 0.0)
+        beyond = max(below, above)
         out[name] = dict(min_rad=float(x.min()), max_rad=float(x.max()),
                          range_rad=[lo, hi], beyond_rad=float(beyond),
+                         below_rad=float(below), above_rad=float(above),
                          exceeded=bool(beyond > ANGLE_TOLERANCE))  # fmt: skip
     return out
 
@@ -169,7 +172,11 @@ def report_lines(report: dict) -> list[str]:
             f"{n} peak {v['peak_total_positive_W']:.0f} W (mean {v['mean_total_positive_W']:.0f})"
             for n, v in p["by_phase"].items()))  # fmt: skip
     for name, a in (report.get("angles") or {}).items():
-        mark = f"EXCEEDS by {a['beyond_rad']:.2f} rad" if a["exceeded"] else "within"
+        mark = "within"
+        if a["exceeded"]:  # each side passed by more than the tolerance
+            sides = [f"{a[k + '_rad']:.2f} {k}" for k in ("below", "above")
+                     if a.get(k + "_rad", 0.0) > ANGLE_TOLERANCE]  # fmt: skip
+            mark = f"EXCEEDS by {a['beyond_rad']:.2f} rad ({', '.join(sides)})"
         lo, hi = a["range_rad"]
         lines.append(f"{name:>9s} angle {a['min_rad']:6.2f} .. {a['max_rad']:5.2f} rad: {mark} "
                      f"the range [{lo:.2f}, {hi:.2f}]")  # fmt: skip
