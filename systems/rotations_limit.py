@@ -114,7 +114,8 @@ def main(argv=None):
     except ValueError as err:
         parser.error(f"--tuck: {err}")
     if tuck and not args.tiny and not tuck[1] < args.knots:
-        parser.error(f"--tuck ends at knot {tuck[1]}; the flight has --knots {args.knots}")
+        given = "" if args.tuck != LimitConfig.tuck else " (the default; give --tuck or --no-tuck)"
+        parser.error(f"--tuck ends at knot {tuck[1]}{given}; the flight has --knots {args.knots}")
     if args.start is not None and not args.tiny:
         try:
             load_bounds(args.start)  # the start file's own bounds, read before the 5 s run

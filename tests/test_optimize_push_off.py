@@ -462,6 +462,7 @@ def test_study_folder_has_figures_replay_and_start(tiny_study):
         (["--takeoff-pitch", "15", "5"], "--takeoff-pitch: need LO < HI in deg"),
         (["--takeoff-v-x", "-2", "-3"], "--takeoff-v-x: need LO < HI in m/s"),
         (["--free-pitch", "--takeoff-pitch", "5", "20"], "not allowed with argument"),
+        (["--param", "crouch_fractions.knee=0.2:1.2:0.1"], "a crouch time is a fraction of the"),
     ],
 )
 def test_script_bad_input_exits_2(args, message, capsys, tmp_path):

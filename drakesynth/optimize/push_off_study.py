@@ -76,6 +76,9 @@ def with_parameters(parameters, specs) -> list:
         if not (np.isfinite([lower, upper, scale]).all() and lower < upper and scale > 0):
             raise ValueError(f"{spec!r}: need finite lower < upper and scale > 0")
         start_value(PushOffConfig(), name)  # raises for an unknown name
+        if name.split(".")[0] in ("crouch_fraction", "crouch_fractions") and not (
+                0.0 < lower and upper < 1.0):  # fmt: skip
+            raise ValueError(f"{spec!r}: a crouch time is a fraction of the contact, inside (0, 1)")
         out = [p for p in out if p[0] != name] + [(name, lower, upper, scale)]
     return out
 
