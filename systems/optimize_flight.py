@@ -20,13 +20,12 @@ import math
 from pathlib import Path
 
 from drakesynth.errors import StudyError, check_out_dir, exit_on_study_error
-from drakesynth.model.torque_limits import peak_torque_ratio
 from drakesynth.optimize.flight_costs import COSTS
 from drakesynth.optimize.flight_ocp import FlightGoal, FlightInfeasible, FlightOcpConfig
 from drakesynth.optimize.flight_report import study_outputs, write_flight_study
 from drakesynth.optimize.flight_study import CONTINUATION, optimise_flight, takeoff_state
 from drakesynth.studies.flight_programs import warm_start_flight
-from drakesynth.studies.flight_programs_check import save_solution_programs
+from drakesynth.studies.flight_programs_check import save_stage_programs
 
 
 def run(args, meshcat=None, progress=print) -> dict:
@@ -53,18 +52,14 @@ def run(args, meshcat=None, progress=print) -> dict:
         run = warm_start_flight(x0, t0, args.rotations, args.warm_programs)
 
     def save(sol, plants, info):  # written only when the physics checks pass
-        check = save_solution_programs(args.save_programs, plants, sol, x0, info)
-        if not check["saved"]:
-            progress(f"  the {info['torque_scale']:g} x solution fails the invariant or the "
-                     f"synthesis check ({check}): its programs are not saved")  # fmt: skip
+        if args.save_programs:
+            info = {"solver": config.solver, "status": sol.status, "tuck": goal.tuck,
+                    "rotations": args.rotations, **info}  # fmt: skip
+            save_stage_programs(args.save_programs, plants, sol, x0, info, progress)
 
     def keep_stage(stage, sol, plants):  # the lowest stage solved so far, if the next fails
-        if args.save_programs:
-            ratios = peak_torque_ratio(sol.u, list(plants.tau_names))
-            save(sol, plants, dict(solver=config.solver, status=sol.status, tuck=goal.tuck,
-                                   torque_scale=stage.torque_scale, rotations=args.rotations,
-                                   note="continuation stage", power_limit_w=stage.power_limit_w,
-                                   peak_torque_ratio_optimised=ratios))  # fmt: skip
+        save(sol, plants, dict(torque_scale=stage.torque_scale, note="continuation stage",
+                               power_limit_w=stage.power_limit_w))  # fmt: skip
 
     study = optimise_flight(x0, t0, goal, config, t_open=args.t_open, progress=progress,
                             on_stage=keep_stage, run=run)  # fmt: skip
@@ -73,10 +68,8 @@ def run(args, meshcat=None, progress=print) -> dict:
     total = summary["solve_time_total_s"]
     progress(f"{sol.status} after {sol.iterations} iterations, {sol.wall_time:.1f} s "
              f"({len(study.stages)} solves, {total:.1f} s in all)")  # fmt: skip
-    if args.save_programs:  # the flight's programs for the synthesis (the showcase's data file)
-        keys = ("solver", "status", "torque_scale", "rotations", "peak_torque_ratio_optimised")
-        save(sol, plants, {**{k: summary[k] for k in keys}, "power_limit_w": args.power_limit,
-                           "tuck": goal.tuck})  # fmt: skip
+    keys = ("solver", "status", "torque_scale", "rotations", "peak_torque_ratio_optimised")
+    save(sol, plants, {**{k: summary[k] for k in keys}, "power_limit_w": args.power_limit})
     write_flight_study(args.out, study, record, summary, replay=not args.no_replay)
     return summary
 

@@ -110,18 +110,29 @@ def test_bad_config_is_named():
 
 
 @pytest.mark.slow  # about 25 s alone (synthesis, solve, the main job's figures), 55 s under load
-def test_script_smoke_writes_the_main_job_layout(tmp_path):
+def test_script_smoke_writes_the_main_job_layout(tmp_path, capsys):
     import json
 
+    from drakesynth.studies.flight_programs import read_programs
     from systems.optimize_flight import main
 
-    out = tmp_path / "opt"
+    out, programs = tmp_path / "opt", tmp_path / "programs.json"
     main(
         ["--out", str(out), "--vz", "4", "--H", "40", "--rotations", "1", "--t-open", "0.4",
          "--horizon", "0.2", "--knots", "5", "--torque-scale", "5", "--continuation",
-         "--landing-tolerance", "0.05", "--upright-tolerance", "2", "--no-replay"]
+         "--landing-tolerance", "0.05", "--upright-tolerance", "2", "--no-replay",
+         "--save-programs", str(programs)]
     )  # fmt: skip
     summary = json.loads((out / "summary.json").read_text())
+    # the solution's programs, with what the summary says of it, or the line that they are not
+    if programs.exists():
+        info = read_programs(programs)[2]
+        for key in ("solver", "status", "torque_scale", "rotations"):
+            assert info[key] == summary[key], key
+        assert info["peak_torque_ratio_optimised"] == summary["peak_torque_ratio_optimised"]
+        assert info["checks"]["saved"] and info["tuck"] is None
+    else:
+        assert "its programs are not saved" in capsys.readouterr().out
     assert summary["status"] == "kSolutionFound" and summary["knots"] == 5
     assert summary["plant_check"]["dynamics_rel_midpoints"] <= 1e-6
     data = np.load(out / "motion.npz")

@@ -127,3 +127,18 @@ def save_solution_programs(path, plants, sol, takeoff_state, info: dict) -> dict
                        {**info, "checks": check}, grip_from_solution(sol),
                        check["arch_relax_s"])  # fmt: skip
     return check
+
+
+def save_stage_programs(path, plants, sol, takeoff_state, info: dict, progress=print) -> dict:
+    """:func:`save_solution_programs` with the solution's peak torque ratios in ``info``
+    (``peak_torque_ratio_optimised``, unless given); ``progress`` is told when the checks
+    refuse the solution. Returns the checks."""
+    from drakesynth.model.torque_limits import peak_torque_ratio
+
+    ratios = peak_torque_ratio(sol.u, list(plants.tau_names))
+    info = {"peak_torque_ratio_optimised": ratios, **info}
+    check = save_solution_programs(path, plants, sol, takeoff_state, info)
+    if not check["saved"]:
+        progress(f"  the {info['torque_scale']:g} x solution fails the invariant or the "
+                 f"synthesis check ({check}): its programs are not saved")  # fmt: skip
+    return check
