@@ -339,6 +339,9 @@ def test_a_parameter_file_alone_configures_the_optimised_push_off(tmp_path):
     # the start's touchdown (the found foot pitch is a parameter: regenerating starts where
     # this run started)
     assert "--touchdown -3.81 -0.5 125 --param" in data["regenerate"]
+    # the goals spelt out, so that the script's defaults (COBYQA, v_z 4.4, the pitch band)
+    # do not change what the command runs
+    assert data["regenerate"].endswith(" --solver slsqp --v-z 4.03 --free-pitch")
     assert "--foot-pitch" not in data["regenerate"]
     command = "python systems/optimize_push_off.py --start s.json --solver cobyqa"
     path = save_parameters(tmp_path / "q.json", result, problem, command)
@@ -347,6 +350,16 @@ def test_a_parameter_file_alone_configures_the_optimised_push_off(tmp_path):
     assert read == configure(problem.forward.base, values) and read.H_back == 125.0
     assert read.takeoff_rates["knee"] == -10.0 != PushOffConfig().takeoff_rates["knee"]
     assert (read.contact_time, read.foot_pitch) == (0.21, -0.5)
+
+
+def test_the_goal_options_give_back_the_goals():
+    from drakesynth.optimize.push_off_study import default_problem, goal_options
+
+    problem = default_problem(v_z=4.4, pitch_band=(math.radians(5), math.radians(20)),
+                              v_x_band=(-4.5, -2.5))  # fmt: skip
+    assert goal_options(problem.goals) == (" --v-z 4.4 --takeoff-pitch 5 20"
+                                           " --takeoff-v-x -4.5 -2.5")  # fmt: skip
+    assert goal_options(default_problem().goals) == " --v-z 4.03 --free-pitch"
 
 
 def test_load_parameters_rejects_other_files(tmp_path):

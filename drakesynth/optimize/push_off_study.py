@@ -13,6 +13,7 @@ programs' motion files) and
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import uuid
@@ -239,13 +240,26 @@ def save_parameters(path, result, problem, command=None) -> Path:
         touchdown={k.partition(".")[2]: v for k, v in touchdown_values(ran).items()},
         regenerate=command or "python systems/optimize_push_off.py --out <folder>"
         + touchdown_options(base)  # the start's: the optimised touchdown is a parameter
-        + (f" --solver {result.solver}" if result.solver != "slsqp" else "")
         + (f" --power-ref {power_ref:g}" if power_ref is not None else "")
         + "".join(f" --param {spec}" for spec in parameter_specs(
-            (p.name, p.lower, p.upper, p.scale) for p in problem.parameters)),
+            (p.name, p.lower, p.upper, p.scale) for p in problem.parameters))
+        + f" --solver {result.solver}" + goal_options(problem.goals),
     )  # fmt: skip
     Path(path).write_text(json.dumps(data, indent=2, allow_nan=False) + "\n")
     return Path(path)
+
+
+def goal_options(goals) -> str:
+    """The optimize_push_off.py options that set these take-off goals, the script's defaults
+    spelt out (its v_z and pitch band; ``--free-pitch`` when there is no pitch goal)."""
+    by_name = {g.name: g for g in goals}
+    out = f" --v-z {by_name['v_z_ref'].target:g}" if "v_z_ref" in by_name else ""
+    for name, option, unit in (("pelvis_pitch", "--takeoff-pitch", math.degrees),
+                               ("v_x", "--takeoff-v-x", float)):  # fmt: skip
+        g = by_name.get(name)
+        if g is not None:
+            out += f" {option} {unit(g.target - g.width):.4g} {unit(g.target + g.width):.4g}"
+    return out + ("" if "pelvis_pitch" in by_name else " --free-pitch")
 
 
 def touchdown_options(cfg) -> str:
