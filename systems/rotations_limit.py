@@ -56,7 +56,7 @@ def run(config: LimitConfig, out: Path, progress=print, combine=None) -> dict:
             summary = combine_runs(combine)
         else:
             rows = rotations_limit(config, stage, progress=progress)
-            save_lowest_programs(rows, stage)
+            save_lowest_programs(rows, stage, progress)
             summary = study_summary(config, rows, time.perf_counter() - begin)
         write_run(summary, stage)
     return summary
@@ -73,10 +73,11 @@ def main(argv=None):
     parser.add_argument("--knots", type=int, default=LimitConfig.knots)
     parser.add_argument("--grip", type=int, nargs=2, metavar=("FIRST", "LAST"),
                         default=LimitConfig.grip, help="flight knots of the grip")  # fmt: skip
-    parser.add_argument("--tuck", type=float, nargs="+", metavar="FIRST LAST KNEE [HIP]",
-                        default=LimitConfig.tuck, help="knee (and hip) flexed >= KNEE (HIP) "
-                        "rad over these flight knots")  # fmt: skip
-    parser.add_argument("--no-tuck", action="store_true", help="the flight may pike")
+    tuck_options = parser.add_mutually_exclusive_group()
+    tuck_options.add_argument("--tuck", type=float, nargs="+", metavar="FIRST LAST KNEE [HIP]",
+                              default=LimitConfig.tuck, help="knee (and hip) flexed >= KNEE "
+                              "(HIP) rad over these flight knots")  # fmt: skip
+    tuck_options.add_argument("--no-tuck", action="store_true", help="the flight may pike")
     parser.add_argument("--touchdown", type=float, nargs=3, metavar=("VX", "VZ", "H"),
                         help="touchdown CoM velocity [m/s] and momentum [kg m^2/s]")  # fmt: skip
     parser.add_argument("--foot-pitch", type=float, default=None, help="touchdown [rad]")

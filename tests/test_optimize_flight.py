@@ -124,15 +124,13 @@ def test_script_smoke_writes_the_main_job_layout(tmp_path, capsys):
          "--save-programs", str(programs)]
     )  # fmt: skip
     summary = json.loads((out / "summary.json").read_text())
-    # the solution's programs, with what the summary says of it, or the line that they are not
-    if programs.exists():
-        info = read_programs(programs)[2]
-        for key in ("solver", "status", "torque_scale", "rotations"):
-            assert info[key] == summary[key], key
-        assert info["peak_torque_ratio_optimised"] == summary["peak_torque_ratio_optimised"]
-        assert info["checks"]["saved"] and info["tuck"] is None
-    else:
-        assert "its programs are not saved" in capsys.readouterr().out
+    # the solution's programs pass the checks (measured) and record what the summary says
+    assert programs.exists(), capsys.readouterr().out
+    info = read_programs(programs)[2]
+    for key in ("solver", "status", "torque_scale", "rotations"):
+        assert info[key] == summary[key], key
+    assert info["peak_torque_ratio_optimised"] == summary["peak_torque_ratio_optimised"]
+    assert info["checks"]["saved"] and info["tuck"] is None
     assert summary["status"] == "kSolutionFound" and summary["knots"] == 5
     assert summary["plant_check"]["dynamics_rel_midpoints"] <= 1e-6
     data = np.load(out / "motion.npz")

@@ -51,6 +51,7 @@ def test_the_figure_draws_push_off_flight_and_their_larger():
      (["--tuck", "10", "50", "2"], "--tuck ends at knot 50; the flight has --knots 41"),
      (["--knots", "30"], "--tuck ends at knot 32 (the default; give --tuck or --no-tuck); the"),
      (["--free-pitch", "--takeoff-pitch", "5", "20"], "not allowed with argument"),
+     (["--no-tuck", "--tuck", "10", "30", "2"], "not allowed with argument"),
      (["--tuck", "10", "30", "2.7"], "--tuck: FlightGoal.tuck must be"),
      (["--v-z", "-1"], "--v-z must be > 0"),
      (["--takeoff-pitch", "20", "5"], "--takeoff-pitch: need LO < HI in deg"),

@@ -20,31 +20,29 @@ from pathlib import Path
 
 import numpy as np
 
-from drakesynth.model.torque_limits import peak_torque_ratio
 from drakesynth.optimize.flight_ocp import FlightOcpConfig
 from drakesynth.optimize.push_off_problem import takeoff_for_rotations
 from drakesynth.outputs.plausibility import ECCENTRIC_ALLOWANCE
 from drakesynth.outputs.results_files import summary_json
-from drakesynth.studies.flight_programs_check import save_solution_programs
+from drakesynth.studies.flight_programs_check import save_stage_programs
 
 STUDY = "least peak torque ratio against the number of tucked rotations"
 
 
-def save_lowest_programs(rows, folder) -> None:
+def save_lowest_programs(rows, folder, progress=print) -> None:
     """Writes each row's lowest solved flight (even when a later stage failed) as
-    ``flight_programs_<N>.json`` in ``folder``; the check's outcome goes into the row."""
+    ``flight_programs_<N>.json`` in ``folder``; the check's outcome goes into the row
+    (``progress`` is told when the check refuses one)."""
     for row in rows:
         lowest = (row["flight"] or {}).get("lowest")
         if not lowest:
             continue
         sol, plants = lowest["solution"], lowest["plants"]
         info = dict(solver=FlightOcpConfig.solver, status=sol.status,
-                    torque_scale=lowest["scale"], rotations=row["rotations"],
-                    peak_torque_ratio_optimised=peak_torque_ratio(
-                        sol.u, list(plants.tau_names)))  # fmt: skip
+                    torque_scale=lowest["scale"], rotations=row["rotations"])  # fmt: skip
         name = f"flight_programs_{row['rotations']:g}.json"
-        row["flight"]["programs_check"] = save_solution_programs(
-            Path(folder) / name, plants, sol, row["takeoff_state"], info
+        row["flight"]["programs_check"] = save_stage_programs(
+            Path(folder) / name, plants, sol, row["takeoff_state"], info, progress
         )
 
 
