@@ -21,5 +21,6 @@ if ! command -v chromium >/dev/null 2>&1; then
 fi
 
 # One worker per core (pytest-xdist); a test file stays on one worker, so its module fixtures
-# (the studies it checks) run once.
-exec python -m pytest -q -n auto --dist loadfile "$@"
+# (the studies it checks) run once. Files go out in collection order, the longest first
+# (tests/conftest.py: LONGEST_FILES), not in xdist's order of most tests first.
+exec python -m pytest -q -n auto --dist loadfile --no-loadscope-reorder "$@"
