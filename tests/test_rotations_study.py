@@ -79,6 +79,10 @@ def test_the_packaged_study_holds_2_3_and_4_rotations_from_the_showcase_settings
         "showcase_push_off.json (stage 6)",
     ]
     assert [r["v_z"] for r in rows] == [3.2, 4.4, 4.4]
+    # three rotations with the flight's iteration limit raised (module doc): the flight went
+    # below its push-off, so the push-off's ratio is the whole motion's
+    assert runs[1]["config"]["flight_iterations"] == 1500
+    assert rows[1]["flight_ratio"] < rows[1]["push_off_ratio"] == rows[1]["least_ratio"]
     # the four-rotation run's push-off is the packaged file
     packaged = json.loads(SHOWCASE_PUSH_OFF.read_text())
     assert rows[2]["push_off_ratio"] == pytest.approx(packaged["cost"], rel=1e-9)

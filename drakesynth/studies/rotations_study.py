@@ -9,8 +9,9 @@ push-off settings (the script's defaults)::
 
 (N = 2 at V = 3.2, 3 and 4 at 4.4 m/s; S is stage 6 of the packaged push-off chain,
 drakesynth.studies.push_off_programs, ``<G>/push_off_parameters.json``, for 2 and 4, and
-the packaged file, stage 7, for 3, a run made after that file; each row keeps its run's
-configuration, and the four-rotation run's push-off is the packaged file). For
+the packaged file, stage 7, for 3, a run made after that file with ``--flight-iterations
+1500``, where the default 500 per torque scale had stopped its flight at 2.5 x; each row
+keeps its run's configuration, and the four-rotation run's push-off is the packaged file). For
 each count it holds the least peak torque ratio the study reached, an upper bound on the
 least reachable (local searches from one start). ``rotations_study_entry`` puts a run's own
 peak ratio beside the least found for its number of rotations, so the report says whether
