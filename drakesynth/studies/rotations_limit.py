@@ -125,8 +125,8 @@ def flight_limit(x0, t0: float, rotations: float, config: LimitConfig, progress=
     """The flight OCP from take-off ``x0`` (16-DoF) down the torque scales of ``config``;
     the lowest scale solved, its peak ratios and the stages. A take-off from which the
     warm-start synthesis cannot reach the rotations is a row with its reason, not an error."""
-    scales = [float(s) for s in config.continuation]
     ocp = flight_ocp_config(config)
+    scales = [*ocp.continuation, ocp.torque_scale]
     goal = FlightGoal(rotations=rotations, upright_tolerance_deg=config.upright_tolerance_deg,
                       tuck=config.tuck)  # fmt: skip
     begin = time.perf_counter()
